@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Installs what graspd needs to build and test, on Debian bookworm. Idempotent and
+# non-interactive: it asks dpkg which packages are missing and installs only those (running
+# `apt-get update` first, and only then). GRASPD_SKIP_APT=1 skips the apt step.
+set -euo pipefail
+
+# --- Debian packages: extend this list -------------------------------------------------------
+PACKAGES=(
+  build-essential cmake pkg-config git ca-certificates
+  libeigen3-dev libode-dev liburdfdom-dev libassimp-dev libfcl-dev libqhull-dev
+  libboost-dev libboost-system-dev libboost-filesystem-dev libboost-program-options-dev
+  nlohmann-json3-dev libspdlog-dev libcli11-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # LATER (browser tests): chromium goes here.
+)
+
+cd "$(dirname "$0")/.."
+
+log() { printf 'setup: %s\n' "$*"; }
+
+install_apt_packages() {
+  if [[ "${GRASPD_SKIP_APT:-0}" == "1" ]]; then
+    log "GRASPD_SKIP_APT=1: skipping the apt step"
+    return 0
+  fi
+  if ! command -v dpkg-query >/dev/null 2>&1; then
+    log "dpkg-query not found: this script expects Debian (bookworm); install by hand: ${PACKAGES[*]}" >&2
+    return 1
+  fi
+
+  local missing=() pkg
+  for pkg in "${PACKAGES[@]}"; do
+    if [[ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)" != "install ok installed" ]]; then
+      missing+=("$pkg")
+    fi
+  done
+  if ((${#missing[@]} == 0)); then
+    log "all ${#PACKAGES[@]} Debian packages already installed"
+    return 0
+  fi
+  log "missing Debian packages: ${missing[*]}"
+
+  local as_root=()
+  if [[ "$(id -u)" -ne 0 ]]; then
+    if command -v sudo >/dev/null 2>&1; then
+      as_root=(sudo)
+    else
+      log "not root and sudo is not available; as root, run:" >&2
+      log "  apt-get update && apt-get install -y --no-install-recommends ${missing[*]}" >&2
+      return 1
+    fi
+  fi
+
+  local apt=("${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=300)
+  log "running apt-get update"
+  "${apt[@]}" update
+  log "installing: ${missing[*]}"
+  "${apt[@]}" install -y --no-install-recommends "${missing[@]}"
+  log "installed ${#missing[@]} package(s)"
+}
+
+install_apt_packages
+
+# --- LATER (web/): node packages for the browser client, e.g. `npm ci --prefix web`, go here.
+#     Node 20 and npm are expected on the machine already.
+
+log "done"
