@@ -1,0 +1,27 @@
+# The engine: no network code. One static library per part (folder); a part links only the
+# parts below it, so each part and its tests build on their own.
+function(graspd_engine_part name)
+  cmake_parse_arguments(P "" "" "DEPS;PRIVATE_LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT sources)
+    message(STATUS "engine part '${name}' has no sources yet: skipped")
+    return()
+  endif()
+  add_library(graspd_${name} STATIC ${sources})
+  target_include_directories(graspd_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(graspd_${name} PUBLIC Eigen3::Eigen ${P_DEPS} PRIVATE ${P_PRIVATE_LIBS})
+endfunction()
+
+graspd_engine_part(geometry PRIVATE_LIBS PkgConfig::ASSIMP ${QHULL_R})
+target_include_directories(graspd_geometry PRIVATE ${QHULL_INCLUDE})
+graspd_engine_part(model DEPS graspd_geometry nlohmann_json::nlohmann_json PRIVATE_LIBS PkgConfig::URDFDOM)
+target_compile_definitions(graspd_model PRIVATE GRASPD_DEFAULT_ASSET_DIR="${GRASPD_ASSET_DIR}")
+graspd_engine_part(kinematics DEPS graspd_model)
+graspd_engine_part(grasp DEPS graspd_kinematics)
+graspd_engine_part(sensors DEPS graspd_grasp)
+graspd_engine_part(loop DEPS graspd_grasp)
+graspd_engine_part(scenario DEPS graspd_loop)
+
+# Everything, for the binaries.
+add_library(graspd_engine INTERFACE)
+target_link_libraries(graspd_engine INTERFACE graspd_scenario)

@@ -1,0 +1,46 @@
+// Virtual contact points, their nearest object points and normals, the contact distances l, and
+// the matrices of the basic equation of grasping, Eqn (6): dl/dt = N^T (J dtheta + H dp - C dc).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "engine/kinematics/kinematics.hpp"
+
+namespace graspd::engine {
+
+/// Contact geometry of all m_c pads against one object, in the world (base) frame.
+struct ContactState {
+  Eigen::Matrix3Xd pad_point_world_m;     ///< x_k
+  Eigen::Matrix3Xd pad_normal_world;      ///< the pad's own outward normal
+  Eigen::Matrix3Xd object_point_world_m;  ///< o_k
+  Eigen::Matrix3Xd object_normal_world;   ///< n_k, outward from the object
+  Eigen::VectorXd distance_m;             ///< l_k = n_k . (x_k - o_k)
+  Eigen::MatrixXd pad_jacobian;           ///< J: 3 m_c x m_theta, d x / d theta
+};
+
+void resize_contacts(const Model& model, ContactState& contacts);
+
+/// Fills `contacts` from the hand's kinematics (after hand or full FK) and the object pose.
+void compute_contacts(const Model& model, const KinematicsData& kin, const ObjectModel& object,
+                      const Pose& world_T_object, ContactState& contacts);
+
+/// G = N^T [J H] (m_c x (m_theta + 6)), Eqn (20), for the palm at `palm_origin_world_m`. The six
+/// palm columns take a base-frame twist at the palm origin (v, w). Row k is
+/// [n_k^T J_k, n_k^T, ((x_k - p) x n_k)^T].
+void grasp_matrix_G(const ContactState& contacts, const Vec3& palm_origin_world_m, Eigen::Ref<Eigen::MatrixXd> G);
+
+/// The dense matrices of Eqn (6), for tests and analysis (allocates).
+struct Eqn6Matrices {
+  Eigen::MatrixXd N;  ///< 3 m_c x m_c, blockdiag(n_k)
+  Eigen::MatrixXd J;  ///< 3 m_c x m_theta
+  Eigen::MatrixXd H;  ///< 3 m_c x 6, H_k = [I3, -[x_k - p]x]
+  Eigen::MatrixXd C;  ///< 3 m_c x 6, C_k = [I3, -[o_k - c]x]
+};
+Eqn6Matrices eqn6_matrices(const ContactState& contacts, const Vec3& palm_origin_world_m,
+                           const Vec3& object_origin_world_m);
+
+/// V_c^p of Eqn (26): palm twist (at the palm origin) that keeps T_p^c constant when the
+/// object moves by the twist `dc` (at the object origin): [[I, -[p - c]x], [0, I]].
+Mat6 object_to_palm_twist(const Vec3& palm_origin_world_m, const Vec3& object_origin_world_m);
+
+}  // namespace graspd::engine

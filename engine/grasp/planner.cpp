@@ -1,0 +1,156 @@
+#include "engine/grasp/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace graspd::engine {
+namespace {
+
+/// Palm twist (v, w) at the palm origin from the dimensionless palm part of q.
+Vec6 palm_twist_from_q(const Eigen::Ref<const Eigen::VectorXd>& dq_palm, double length_scale_m) {
+  Vec6 twist;
+  twist.head<3>() = dq_palm.head<3>() * length_scale_m;
+  twist.tail<3>() = dq_palm.tail<3>();
+  return twist;
+}
+
+}  // namespace
+
+void resize_planner(const Model& model, PlannerData& data) {
+  const int m_c = model.pad_count();
+  const int n = model.finger_dof_count() + 6;
+  resize_kinematics(model.robot, data.kin);
+  resize_kinematics(model.robot, data.probe_kin);
+  resize_contacts(model, data.contacts);
+  resize_contacts(model, data.probe_contacts);
+  resize_evaluation(model, data.eval_ws);
+  data.G.setZero(m_c, n);
+  data.GGt.setZero(m_c, m_c);
+  data.llt = Eigen::LLT<Eigen::MatrixXd>(m_c);
+  data.gradient.setZero(n);
+  data.contact_step.setZero(n);
+  data.null_step.setZero(n);
+  data.step.setZero(n);
+  data.tmp_mc.setZero(m_c);
+  data.tmp_mc2.setZero(m_c);
+  data.probe_theta.setZero(model.finger_dof_count());
+  data.pending_object_twist.setZero();
+}
+
+Evaluation evaluate_configuration(const Model& model, const Params& params, const HandConfiguration& q,
+                                  const ObjectModel& object, const Pose& world_T_object, KinematicsData& kin,
+                                  ContactState& contacts, EvaluationWorkspace& ws) {
+  hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, kin);
+  compute_contacts(model, kin, object, world_T_object, contacts);
+  return evaluate(model, params, contacts, object, world_T_object, q.theta_rad, ws);
+}
+
+void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
+                    const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
+  const Eigen::Index m_theta = q.theta_rad.size();
+  const double h = params.gradient_step;
+  auto eps_at = [&](const Pose& palm, const Eigen::VectorXd& theta) {
+    hand_forward_kinematics(model, palm, theta, data.probe_kin);
+    compute_contacts(model, data.probe_kin, object, world_T_object, data.probe_contacts);
+    return evaluate(model, params, data.probe_contacts, object, world_T_object, theta, data.eval_ws).grasp;
+  };
+  data.probe_theta = q.theta_rad;
+  for (Eigen::Index i = 0; i < m_theta; ++i) {
+    data.probe_theta[i] = q.theta_rad[i] + h;
+    const double plus = eps_at(q.world_T_palm, data.probe_theta);
+    data.probe_theta[i] = q.theta_rad[i] - h;
+    const double minus = eps_at(q.world_T_palm, data.probe_theta);
+    data.probe_theta[i] = q.theta_rad[i];
+    data.gradient[i] = (plus - minus) / (2.0 * h);
+  }
+  for (int i = 0; i < 6; ++i) {
+    Vec6 dq = Vec6::Zero();
+    dq[i] = h;
+    const double plus = eps_at(displace(q.world_T_palm, palm_twist_from_q(dq, params.length_scale_m)), q.theta_rad);
+    const double minus = eps_at(displace(q.world_T_palm, palm_twist_from_q(-dq, params.length_scale_m)), q.theta_rad);
+    data.gradient[m_theta + i] = (plus - minus) / (2.0 * h);
+  }
+  data.gradient_evaluations = static_cast<int>(2 * (m_theta + 6));
+}
+
+PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectModel& object,
+                       const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
+                       PlannerData& data) {
+  const Eigen::Index m_theta = q.theta_rad.size();
+  const double dt = params.dt_s;
+  const double L = params.length_scale_m;
+  PlanStepInfo info;
+
+  // Contacts, evaluation and G at the current q (dimensionless palm translation columns).
+  data.evaluation = evaluate_configuration(model, params, q, object, world_T_object, data.kin, data.contacts,
+                                           data.eval_ws);
+  grasp_matrix_G(data.contacts, q.world_T_palm.translation_m, data.G);
+  data.G.middleCols<3>(m_theta) *= L;
+
+  // Damped inverse: G^+ y = G^T (G G^T + mu^2 I)^-1 y.
+  data.GGt.noalias() = data.G * data.G.transpose();
+  data.GGt.diagonal().array() += params.damping_mu * params.damping_mu;
+  data.llt.compute(data.GGt);
+
+  // Contact term: -gamma_c G^+ M_l l.
+  data.tmp_mc = data.contacts.distance_m * params.contact_weight;
+  data.llt.solveInPlace(data.tmp_mc);
+  data.contact_step.noalias() = data.G.transpose() * data.tmp_mc;
+  data.contact_step *= -params.gamma_c_per_s;
+
+  // Null-space term: -gamma_g (I - G^+ G) grad.
+  if (params.gamma_g > 0.0) {
+    grasp_gradient(model, params, q, object, world_T_object, data);
+    data.tmp_mc2.noalias() = data.G * data.gradient;
+    data.llt.solveInPlace(data.tmp_mc2);
+    data.null_step = data.gradient;
+    data.null_step.noalias() -= data.G.transpose() * data.tmp_mc2;
+    data.null_step *= -params.gamma_g;
+  } else {
+    data.null_step.setZero();
+  }
+  data.step = (data.contact_step + data.null_step) * dt;  // beta = dt
+
+  // Object-motion compensation V_c^q dc, applied unscaled, first in line for the palm's caps.
+  data.pending_object_twist += object_twist;
+  const Vec3 palm = q.world_T_palm.translation_m;
+  Vec6 compensation = object_to_palm_twist(palm, world_T_object.translation_m) * data.pending_object_twist;
+  const double lin_cap = params.max_palm_speed_m_s * dt;
+  const double ang_cap = params.max_palm_rate_rad_s * dt;
+  double share = 1.0;
+  if (compensation.head<3>().norm() > lin_cap) share = std::min(share, lin_cap / compensation.head<3>().norm());
+  if (compensation.tail<3>().norm() > ang_cap) share = std::min(share, ang_cap / compensation.tail<3>().norm());
+  if (share < 1.0) info.capped = true;
+  compensation *= share;
+  data.pending_object_twist *= (1.0 - share);
+  info.compensation_m = compensation.head<3>().norm();
+
+  // Planned palm motion within what the compensation left of the caps.
+  Vec6 planned = palm_twist_from_q(data.step.tail<6>(), L);
+  const double lin_left = std::max(0.0, lin_cap - compensation.head<3>().norm());
+  const double ang_left = std::max(0.0, ang_cap - compensation.tail<3>().norm());
+  if (planned.head<3>().norm() > lin_left) {
+    planned.head<3>() *= lin_left / planned.head<3>().norm();
+    info.capped = true;
+  }
+  if (planned.tail<3>().norm() > ang_left) {
+    planned.tail<3>() *= ang_left / planned.tail<3>().norm();
+    info.capped = true;
+  }
+  q.world_T_palm = displace(q.world_T_palm, compensation + planned);
+
+  // Finger joints: capped per joint, kept inside their limits.
+  const double joint_cap = params.max_joint_speed_rad_s * dt;
+  for (Eigen::Index i = 0; i < m_theta; ++i) {
+    double d = data.step[i];
+    if (std::abs(d) > joint_cap) {
+      d = std::copysign(joint_cap, d);
+      info.capped = true;
+    }
+    const JointModel& joint = model.robot.joints[model.robot.dof_joints[model.hand.finger_dofs[i]]];
+    q.theta_rad[i] = std::clamp(q.theta_rad[i] + d, joint.lower_rad, joint.upper_rad);
+  }
+  return info;
+}
+
+}  // namespace graspd::engine

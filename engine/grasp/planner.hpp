@@ -1,0 +1,65 @@
+// The grasp planner, Eqns (21), (22), (27)-(29): one step of
+//   q_{k+1} = q_k + beta lambda_k,
+//   lambda_k = -gamma_c G^+ M_l l - gamma_g (I - G^+ G) d eps_grasp/dq + V_c^q dc,
+// with q = (theta, p) in dimensionless units: finger joints in rad, palm translation divided by
+// params.length_scale_m, palm rotation in rad.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "engine/grasp/evaluation.hpp"
+
+namespace graspd::engine {
+
+/// The hand parameter q: palm pose and finger joints.
+struct HandConfiguration {
+  Pose world_T_palm;
+  Eigen::VectorXd theta_rad;  ///< HandModel::finger_dofs order
+};
+
+/// Everything the planner computes and needs per session, sized once (`resize_planner`).
+struct PlannerData {
+  KinematicsData kin;        ///< at the current q
+  KinematicsData probe_kin;  ///< for gradient probes
+  ContactState contacts;
+  ContactState probe_contacts;
+  EvaluationWorkspace eval_ws;
+  Evaluation evaluation;     ///< at the current q (before the step)
+  Eigen::MatrixXd G;         ///< m_c x (m_theta + 6), dimensionless columns
+  Eigen::MatrixXd GGt;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::VectorXd gradient;  ///< d eps_grasp / dq (dimensionless q)
+  Eigen::VectorXd contact_step, null_step, step, tmp_mc, tmp_mc2;
+  Eigen::VectorXd probe_theta;
+  Vec6 pending_object_twist = Vec6::Zero();  ///< compensation not yet applied (step caps)
+  int gradient_evaluations = 0;
+};
+
+void resize_planner(const Model& model, PlannerData& data);
+
+/// FK, contacts and evaluation of configuration `q` against the object at `world_T_object`,
+/// using `kin`/`contacts` as scratch. Returns the evaluation.
+Evaluation evaluate_configuration(const Model& model, const Params& params, const HandConfiguration& q,
+                                  const ObjectModel& object, const Pose& world_T_object, KinematicsData& kin,
+                                  ContactState& contacts, EvaluationWorkspace& ws);
+
+/// d eps_grasp / dq by central differences (object held still), into data.gradient.
+void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
+                    const ObjectModel& object, const Pose& world_T_object, PlannerData& data);
+
+/// What one plan step did.
+struct PlanStepInfo {
+  bool capped = false;            ///< a step cap limited the motion
+  double compensation_m = 0.0;    ///< palm translation from object-motion compensation this step
+};
+
+/// One planner step: updates `q` in place. `object_twist` is dc (base-frame twist at the object
+/// origin since the last step, real plus virtual, Eqn (29)); it is applied unscaled, within the
+/// step caps (what the caps hold back is applied in the next steps). After the call,
+/// data.evaluation and data.contacts hold the values at q before the step.
+PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectModel& object,
+                       const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
+                       PlannerData& data);
+
+}  // namespace graspd::engine

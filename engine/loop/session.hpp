@@ -1,0 +1,107 @@
+// A grasp session: the per-session Data (all state, scratch, timers, events, recording) and the
+// fixed stage pipeline of one tick. The Model is shared and never changes.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/grasp/planner.hpp"
+#include "engine/grasp/virtual_object.hpp"
+#include "engine/loop/recording.hpp"
+
+namespace graspd::engine {
+
+enum class EventType {
+  ApproachStarted,  ///< the virtual object starts from the hand
+  ApproachMerged,   ///< the virtual object has merged into the real one
+  ObjectJump,       ///< the real object moved by values[0..2] (m)
+  BeliefShift,      ///< a new estimate shifted the believed pose by values[0..2] (m)
+  NumericalFault,   ///< a non-finite or exploding value; the session was reset
+  Reset,
+};
+const char* event_name(EventType type);
+
+struct Event {
+  double t_s = 0.0;
+  EventType type = EventType::Reset;
+  std::array<double, 6> values{};  ///< displacement (m) or wrench (N, N m), by type
+};
+
+/// A change the scenario makes at a given time.
+struct ScriptedAction {
+  double t_s = 0.0;
+  EventType type = EventType::ObjectJump;  ///< ObjectJump or BeliefShift
+  Vec3 vector_m = Vec3::Zero();
+};
+
+/// How a session starts; built by a scenario.
+struct SessionSetup {
+  std::string scenario;
+  Params params;
+  int object = 0;  ///< index into Model::objects
+  Pose world_T_palm;
+  Eigen::VectorXd theta_rad;
+  Pose world_T_object;
+  bool virtual_approach = true;
+  std::vector<ScriptedAction> script;  ///< sorted by time
+  double duration_s = 6.0;
+  std::uint64_t seed = 1;
+};
+
+/// Stage order of one tick.
+enum Stage { kStageScript, kStageSense, kStageEstimate, kStagePlan, kStageCommand, kStageStep, kStagePublish, kStageCount };
+const char* stage_name(int stage);
+
+struct StageTimes {
+  std::array<double, kStageCount> last_s{};
+  std::array<double, kStageCount> total_s{};
+};
+
+struct SessionData {
+  SessionSetup setup;     ///< to reset to
+  Params params;
+  double t_s = 0.0;
+  std::int64_t tick = 0;
+
+  HandConfiguration hand;
+  Pose world_T_object_true;
+  Pose world_T_object_belief;   ///< the estimate the planner acts on
+  Pose previous_belief;
+  Pose grasp_target;            ///< what the planner grasps (virtual copy or belief)
+  Vec3 belief_offset_m = Vec3::Zero();
+  VirtualObject virtual_object;
+  PlannerData planner;
+  ContactState truth_contacts;  ///< the pads against the true object pose
+  double eps_contact_true = 0.0;
+  PlanStepInfo last_step;
+  std::size_t next_action = 0;
+
+  std::vector<Event> events;    ///< capacity reserved; `events_dropped` counts overflow
+  std::size_t events_dropped = 0;
+  Recording recording;
+  StageTimes timing;
+  std::vector<double> row_scratch;
+};
+
+/// Column names of the recording for `model` (the CSV of `graspd run --csv`).
+std::vector<std::string> recording_columns(const Model& model);
+
+/// A session ready to run: state from `setup`, every buffer allocated. `recording_rows` rows
+/// of telemetry are kept (default: the whole run).
+std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup& setup,
+                                          std::size_t recording_rows = 0);
+
+/// Back to the setup's initial state (keeps buffers and the recording; logs a Reset event).
+void reset_session(const Model& model, SessionData& data);
+
+/// One tick of the fixed pipeline: script, sense, estimate, plan, command, step, publish.
+/// Never throws on numerical trouble: a fault is logged and the session reset.
+void step_session(const Model& model, SessionData& data);
+
+/// Appends an event (no allocation while within the reserved capacity).
+void log_event(SessionData& data, EventType type, const Vec3& v = Vec3::Zero());
+
+}  // namespace graspd::engine

@@ -1,0 +1,144 @@
+#include "engine/model/params.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace graspd::engine {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// key, member, unit, min, max, help
+const std::array kSpecs = {
+    ParamSpec{"sim.dt_s", &Params::dt_s, "s", 1e-4, 0.01, "control and physics step"},
+    ParamSpec{"planner.gamma_c", &Params::gamma_c_per_s, "1/s", 0.0, 1000.0,
+              "contact gain of Eqn (28): contact distances decay with tau = 1/gamma_c"},
+    ParamSpec{"planner.gamma_g", &Params::gamma_g, "1", 0.0, 100.0,
+              "null-space gain on d eps_grasp/dq (q dimensionless)"},
+    ParamSpec{"planner.damping_mu", &Params::damping_mu, "1", 0.0, 1.0,
+              "damping of G+ = G^T (G G^T + mu^2 I)^-1"},
+    ParamSpec{"planner.length_scale_m", &Params::length_scale_m, "m", 1e-3, 10.0,
+              "palm translations enter q divided by this length"},
+    ParamSpec{"planner.max_joint_speed_rad_s", &Params::max_joint_speed_rad_s, "rad/s", 0.0, 100.0,
+              "step cap on each finger joint"},
+    ParamSpec{"planner.max_palm_speed_m_s", &Params::max_palm_speed_m_s, "m/s", 0.0, 10.0,
+              "step cap on the palm origin"},
+    ParamSpec{"planner.max_palm_rate_rad_s", &Params::max_palm_rate_rad_s, "rad/s", 0.0, 100.0,
+              "step cap on the palm rotation"},
+    ParamSpec{"planner.gradient_step", &Params::gradient_step, "1", 1e-9, 1e-2,
+              "central-difference step of the eps_grasp gradient (rad, or m / length_scale)"},
+    ParamSpec{"planner.joint_limit_margin_rad", &Params::joint_limit_margin_rad, "rad", 1e-3, 1.0,
+              "the joint-limit barrier acts this close to a limit"},
+    ParamSpec{"planner.joint_limit_weight", &Params::joint_limit_weight, "1", 0.0, 1e3,
+              "weight of the joint-limit barrier in eps_grasp"},
+    ParamSpec{"planner.self_collision_distance_m", &Params::self_collision_distance_m, "m", 0.0, 0.2,
+              "pads of different fingers closer than this are penalised"},
+    ParamSpec{"planner.self_collision_weight", &Params::self_collision_weight, "1", 0.0, 1e3,
+              "weight of the self-collision barrier in eps_grasp"},
+    ParamSpec{"planner.pad_alignment_weight", &Params::pad_alignment_weight, "1", 0.0, 1e3,
+              "weight of the pad-facing term (pad normal against object normal) in eps_grasp"},
+    ParamSpec{"planner.contact_weight", &Params::contact_weight, "1", 0.0, 1e3,
+              "M_l = contact_weight * I in eps_contact"},
+    ParamSpec{"eval.weight_velocity_1", &Params::weight_velocity_1, "1", 0.0, 1e3,
+              "a of eps_velocity_1 = s_1(W)^2"},
+    ParamSpec{"eval.weight_velocity_2", &Params::weight_velocity_2, "1", 0.0, 1e3,
+              "a of eps_velocity_2 = tr(W^T W)/m_c"},
+    ParamSpec{"eval.weight_force_1", &Params::weight_force_1, "1", 0.0, 1e3,
+              "a of eps_force_1 = 1/(s_r(W)^2 + delta)"},
+    ParamSpec{"eval.weight_force_2", &Params::weight_force_2, "1", 0.0, 1e3,
+              "a of eps_force_2 = tr((W^T W + delta I)^-1)/m_c"},
+    ParamSpec{"eval.weight_passive_1", &Params::weight_passive_1, "1", 0.0, 1e3,
+              "a of eps_passive_1 = s_1(K)^2"},
+    ParamSpec{"eval.weight_passive_2", &Params::weight_passive_2, "1", 0.0, 1e3,
+              "a of eps_passive_2 = tr(K^T K)/m_c"},
+    ParamSpec{"eval.weight_active_1", &Params::weight_active_1, "1", 0.0, 1e3,
+              "b of 1/eps_active_1, eps_active_1 = s_r(K)^2"},
+    ParamSpec{"eval.weight_active_2", &Params::weight_active_2, "1", 0.0, 1e3,
+              "b of 1/eps_active_2, eps_active_2 = m_c / tr((K^T K + delta I)^-1)"},
+    ParamSpec{"eval.delta", &Params::eval_delta, "1", 0.0, 1.0, "damping delta of the inverse measures"},
+    ParamSpec{"eval.finger_length_scale_m", &Params::finger_length_scale_m, "m", 1e-3, 1.0,
+              "L of K = J^T N / L"},
+    ParamSpec{"approach.speed_m_s", &Params::approach_speed_m_s, "m/s", 1e-3, 5.0,
+              "mean speed of the virtual object towards the real one"},
+    ParamSpec{"approach.min_duration_s", &Params::approach_min_duration_s, "s", 0.0, 60.0,
+              "shortest approach of the virtual object"},
+    ParamSpec{"world.gravity_m_s2", &Params::gravity_m_s2, "m/s^2", 0.0, 20.0, "gravity along world -z"},
+    ParamSpec{"world.friction", &Params::friction, "1", 0.0, 10.0, "Coulomb friction coefficient of contacts"},
+    ParamSpec{"world.contact_erp", &Params::contact_erp, "1", 0.0, 1.0, "ODE error reduction of contacts"},
+    ParamSpec{"world.contact_cfm", &Params::contact_cfm, "1", 0.0, 1.0, "ODE constraint force mixing (softness) of contacts"},
+    ParamSpec{"world.quickstep_iterations", &Params::quickstep_iterations, "1", 1, 500, "dWorldQuickStep iterations"},
+    ParamSpec{"world.max_contacts_per_pair", &Params::max_contacts_per_pair, "1", 1, 16, "contact points per colliding geom pair"},
+    ParamSpec{"control.arm_kp", &Params::arm_kp_Nm_rad, "N m/rad", 0.0, 1e5, "arm joint servo stiffness"},
+    ParamSpec{"control.arm_kd", &Params::arm_kd_Nms_rad, "N m s/rad", 0.0, 1e4, "arm joint servo damping"},
+    ParamSpec{"control.finger_kp", &Params::finger_kp_Nm_rad, "N m/rad", 0.0, 1e3, "finger joint servo stiffness"},
+    ParamSpec{"control.finger_kd", &Params::finger_kd_Nms_rad, "N m s/rad", 0.0, 1e2, "finger joint servo damping"},
+    ParamSpec{"control.ik_damping", &Params::ik_damping, "1", 0.0, 1.0, "damping of the arm's least-squares IK"},
+    ParamSpec{"control.ik_posture_gain", &Params::ik_posture_gain, "1/s", 0.0, 100.0, "null-space pull of the arm towards its home posture"},
+    ParamSpec{"grip.force_N", &Params::grip_force_N, "N", 0.0, 50.0, "normal-force set point of each touching finger"},
+    ParamSpec{"grip.force_gain", &Params::grip_force_gain, "m/(N s)", 0.0, 1.0, "pad penetration rate per newton of force error"},
+    ParamSpec{"encoder.resolution_rad", &Params::encoder_resolution_rad, "rad", 0.0, 0.1, "encoder quantisation step"},
+    ParamSpec{"encoder.noise_rad", &Params::encoder_noise_rad, "rad", 0.0, 0.1, "encoder noise (standard deviation)"},
+    ParamSpec{"tactile.threshold_N", &Params::tactile_threshold_N, "N", 0.0, 100.0, "a pad touches above this normal force"},
+    ParamSpec{"tactile.noise_N", &Params::tactile_noise_N, "N", 0.0, 10.0, "tactile force noise (standard deviation)"},
+    ParamSpec{"vision.rate_hz", &Params::vision_rate_hz, "Hz", 0.1, 10000.0, "camera frame rate (1000: high-speed vision, 30: an ordinary camera)"},
+    ParamSpec{"vision.latency_ms", &Params::vision_latency_ms, "ms", 0.0, 1000.0, "from exposure to the measurement's arrival"},
+    ParamSpec{"vision.noise_m", &Params::vision_noise_m, "m", 0.0, 0.1, "position noise of a fully visible object (standard deviation)"},
+    ParamSpec{"vision.noise_rad", &Params::vision_noise_rad, "rad", 0.0, 1.0, "orientation noise of a fully visible object"},
+    ParamSpec{"vision.occlusion_limit", &Params::vision_occlusion_limit, "1", 0.0, 1.0, "hidden share of the object above which no measurement comes"},
+    ParamSpec{"estimator.vision_gain", &Params::estimator_vision_gain, "1", 0.0, 1.0, "share of a vision innovation taken into the estimate"},
+    ParamSpec{"estimator.velocity_gain", &Params::estimator_velocity_gain, "1", 0.0, 1.0, "share of a vision innovation taken into the velocity estimate"},
+    ParamSpec{"estimator.tactile_gain", &Params::estimator_tactile_gain, "1", 0.0, 1.0, "share of the tactile correction taken per tick"},
+    ParamSpec{"drag.stiffness_per_kg", &Params::drag_stiffness_per_kg, "1/s^2", 0.0, 1e5, "drag spring stiffness per kg of object (critically damped)"},
+    ParamSpec{"drag.max_force_N", &Params::drag_max_force_N, "N", 0.0, 1000.0, "drag spring force clamp"},
+    ParamSpec{"fig12.jump_time_s", &Params::fig12_jump_time_s, "s", 0.0, kInf,
+              "fig12: time of the object's sideways jump"},
+    ParamSpec{"fig12.jump_m", &Params::fig12_jump_m, "m", -0.2, 0.2, "fig12: size of the sideways jump"},
+    ParamSpec{"fig12.belief_time_s", &Params::fig12_belief_time_s, "s", 0.0, kInf,
+              "fig12: time of the new estimate"},
+    ParamSpec{"fig12.belief_shift_m", &Params::fig12_belief_shift_m, "m", -0.1, 0.1,
+              "fig12: shift of the believed object pose by the new estimate"},
+};
+
+}  // namespace
+
+std::span<const ParamSpec> param_specs() { return kSpecs; }
+
+const ParamSpec* find_param(std::string_view key) {
+  for (const ParamSpec& spec : kSpecs)
+    if (key == spec.key) return &spec;
+  return nullptr;
+}
+
+void set_param(Params& params, std::string_view key, double value) {
+  const ParamSpec* spec = find_param(key);
+  if (spec == nullptr)
+    throw std::invalid_argument("unknown parameter '" + std::string(key) + "' (graspd params lists the keys)");
+  if (!std::isfinite(value))
+    throw std::invalid_argument("parameter '" + std::string(key) + "' must be a finite number");
+  if (value < spec->min || value > spec->max)
+    throw std::invalid_argument("parameter '" + std::string(key) + "' = " + std::to_string(value) +
+                                " is outside [" + std::to_string(spec->min) + ", " +
+                                std::to_string(spec->max) + "] " + spec->unit);
+  params.*(spec->member) = value;
+}
+
+void apply_assignment(Params& params, std::string_view assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string_view::npos || eq == 0)
+    throw std::invalid_argument("expected key=value, got '" + std::string(assignment) + "'");
+  const std::string_view key = assignment.substr(0, eq);
+  const std::string value_text(assignment.substr(eq + 1));
+  double value = 0.0;
+  const char* begin = value_text.data();
+  const char* end = begin + value_text.size();
+  auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (ec != std::errc() || ptr != end || value_text.empty())
+    throw std::invalid_argument("parameter '" + std::string(key) + "': '" + value_text + "' is not a number");
+  set_param(params, key, value);
+}
+
+}  // namespace graspd::engine

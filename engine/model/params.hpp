@@ -1,0 +1,115 @@
+// Every tunable number of graspd, with its key, unit, range and default. One instance lives in
+// the immutable Model (the defaults of a scene); each session copies it and may change it.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace graspd::engine {
+
+struct Params {
+  // Simulation clock.
+  double dt_s = 0.001;
+
+  // Planner, Eqn (27)-(28).
+  double gamma_c_per_s = 20.0;           ///< contact gain: l decays with tau = 1/gamma_c
+  double gamma_g = 0.02;                 ///< null-space gain on d eps_grasp / dq (dimensionless q)
+  double damping_mu = 1e-3;              ///< damped inverse G^T (G G^T + mu^2 I)^-1
+  double length_scale_m = 0.1;           ///< palm translations are divided by this in q
+  double max_joint_speed_rad_s = 4.0;    ///< step cap per finger joint
+  double max_palm_speed_m_s = 0.6;       ///< step cap on the palm origin
+  double max_palm_rate_rad_s = 3.0;      ///< step cap on the palm rotation
+  double gradient_step = 1e-5;           ///< central-difference step (rad, or m / length_scale)
+  double joint_limit_margin_rad = 0.15;  ///< barrier active this close to a limit
+  double joint_limit_weight = 1.0;
+  double self_collision_distance_m = 0.025;  ///< barrier when pads of two fingers come closer
+  double self_collision_weight = 1.0;
+  double pad_alignment_weight = 0.5;     ///< prefers pad normals that face the object normal
+  double contact_weight = 1.0;           ///< M_l = contact_weight * I
+
+  // Evaluation functions, grasp-math.md section 4.
+  double weight_velocity_1 = 0.0;
+  double weight_velocity_2 = 1.0;
+  double weight_force_1 = 0.0;
+  double weight_force_2 = 1.0;
+  double weight_passive_1 = 0.0;
+  double weight_passive_2 = 0.1;
+  double weight_active_1 = 0.0;
+  double weight_active_2 = 0.1;
+  double eval_delta = 1e-6;
+  double finger_length_scale_m = 0.04;   ///< L of K = J^T N / L
+
+  // Virtual object model, Eqn (29).
+  double approach_speed_m_s = 0.3;
+  double approach_min_duration_s = 0.6;
+
+  // The ODE world.
+  double gravity_m_s2 = 9.81;
+  double friction = 1.0;                 ///< Coulomb coefficient of every contact
+  double contact_erp = 0.2;
+  double contact_cfm = 1e-5;
+  double quickstep_iterations = 20;
+  double max_contacts_per_pair = 4;
+
+  // Joint servos (PD on the commanded targets, torque clamped to the URDF effort limits).
+  double arm_kp_Nm_rad = 300.0;
+  double arm_kd_Nms_rad = 8.0;
+  double finger_kp_Nm_rad = 3.0;
+  double finger_kd_Nms_rad = 0.02;
+  double ik_damping = 0.02;              ///< damped least squares of the arm IK
+  double ik_posture_gain = 0.5;          ///< null-space pull towards the home posture (1/s)
+
+  // Grasp force.
+  double grip_force_N = 3.0;             ///< normal-force set point of each touching finger
+  double grip_force_gain = 0.002;        ///< m of extra pad penetration per N of force error, per s
+
+  // Sensors.
+  double encoder_resolution_rad = 1e-4;
+  double encoder_noise_rad = 5e-5;
+  double tactile_threshold_N = 0.1;
+  double tactile_noise_N = 0.02;
+  double vision_rate_hz = 1000.0;
+  double vision_latency_ms = 1.0;
+  double vision_noise_m = 0.0005;
+  double vision_noise_rad = 0.005;
+  double vision_occlusion_limit = 0.8;   ///< more of the object hidden than this: no measurement
+  double estimator_vision_gain = 0.3;    ///< share of the innovation taken per measurement
+  double estimator_velocity_gain = 0.05;
+  double estimator_tactile_gain = 0.1;   ///< share of the tactile correction taken per tick
+
+  // Disturbances.
+  double drag_stiffness_per_kg = 400.0;  ///< drag spring k / m (1/s^2), critically damped
+  double drag_max_force_N = 20.0;
+
+  // fig12 script.
+  double fig12_jump_time_s = 2.0;
+  double fig12_jump_m = 0.03;
+  double fig12_belief_time_s = 4.0;
+  double fig12_belief_shift_m = 0.005;
+};
+
+/// Description of one key of Params: `graspd params` prints these, `--set key=value` uses them.
+struct ParamSpec {
+  const char* key;
+  double Params::*member;
+  const char* unit;
+  double min;
+  double max;
+  const char* help;
+};
+
+/// All keys, in a stable order.
+std::span<const ParamSpec> param_specs();
+
+/// The spec of `key`, or nullptr.
+const ParamSpec* find_param(std::string_view key);
+
+/// Sets `key` to `value`. Throws std::invalid_argument naming the key when it is unknown,
+/// the value is not finite, or it is outside [min, max].
+void set_param(Params& params, std::string_view key, double value);
+
+/// Parses "key=value" and applies it (same errors, plus a malformed assignment or number).
+void apply_assignment(Params& params, std::string_view assignment);
+
+}  // namespace graspd::engine

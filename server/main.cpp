@@ -1,0 +1,120 @@
+// graspd: the command line. `run` drives a session headless; `params` and `scenarios` list
+// what can be set and run. (`serve` joins when the server exists.)
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "engine/scenario/scenario.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace graspd::engine;
+
+struct RunOptions {
+  std::string scenario = "fig12";
+  std::string physics = "none";
+  double duration_s = 6.0;
+  std::string csv_path, summary_path, object, config;
+  std::uint64_t seed = 1;
+  std::vector<std::string> assignments;
+};
+
+void ensure_parent(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
+}
+
+int run(const RunOptions& o) {
+  if (o.physics != "none") {
+    std::cerr << "graspd run: --physics " << o.physics << " is not available in this build (use --physics none)\n";
+    return 2;
+  }
+  if (!(o.duration_s > 0.0) || o.duration_s > 3600.0) {
+    std::cerr << "graspd run: --duration must be in (0, 3600] s\n";
+    return 2;
+  }
+  const std::string config = o.config.empty() ? default_config_path() : o.config;
+  auto model = load_model_with_object(config, o.object);
+  for (const std::string& w : model->warnings) std::cerr << "warning: " << w << '\n';
+  Params params = model->defaults;
+  for (const std::string& a : o.assignments) apply_assignment(params, a);
+  const SessionSetup setup =
+      make_setup(*model, o.scenario, params, model->object_index(model->default_object), o.seed, o.duration_s);
+  auto session = make_session(*model, setup);
+  run_to_end(*model, *session);
+
+  const nlohmann::json summary = run_summary(*model, *session);
+  if (!o.csv_path.empty()) {
+    ensure_parent(o.csv_path);
+    std::ofstream out(o.csv_path);
+    if (!out) throw std::runtime_error(o.csv_path + ": cannot write the CSV");
+    session->recording.write_csv(out);
+    std::cout << "csv: " << fs::absolute(o.csv_path).string() << '\n';
+  }
+  if (!o.summary_path.empty()) {
+    ensure_parent(o.summary_path);
+    std::ofstream out(o.summary_path);
+    if (!out) throw std::runtime_error(o.summary_path + ": cannot write the summary");
+    out << summary.dump(2) << '\n';
+    std::cout << "summary: " << fs::absolute(o.summary_path).string() << '\n';
+  }
+  const auto& conv = summary["convergence"];
+  std::cout << "scenario " << o.scenario << ", object " << summary["object"].get<std::string>() << ": "
+            << (summary["success"].get<bool>() ? "success" : "FAILED") << ", initial convergence "
+            << conv["initial_s"].dump() << " s";
+  for (const auto& r : conv["recoveries"])
+    std::cout << ", " << r["event"].get<std::string>() << " recovery " << r["recovery_s"].dump() << " s";
+  std::cout << '\n';
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"graspd: sensor-feedback grasping after Namiki and Ishikawa (1996)"};
+  app.require_subcommand(1);
+
+  RunOptions o;
+  auto* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
+  run_cmd->add_option("--scenario", o.scenario, "scenario name (graspd scenarios)")->capture_default_str();
+  run_cmd->add_option("--physics", o.physics, "none: the hand follows the plan exactly, the object a script")
+      ->capture_default_str();
+  run_cmd->add_option("--duration", o.duration_s, "simulated time (s)")->capture_default_str();
+  run_cmd->add_option("--csv", o.csv_path, "write the telemetry, one row per 1 ms step");
+  run_cmd->add_option("--summary", o.summary_path, "write the summary JSON");
+  run_cmd->add_option("--object", o.object, "built-in object name or a mesh file (OBJ, STL, PLY, glTF)");
+  run_cmd->add_option("--seed", o.seed, "seed of every random source")->capture_default_str();
+  run_cmd->add_option("--set", o.assignments, "key=value (graspd params lists the keys)");
+  run_cmd->add_option("--config", o.config, "scene configuration (default: assets/config/default.json)");
+
+  auto* params_cmd = app.add_subcommand("params", "list every --set key with its default, unit and range");
+  std::string params_config;
+  params_cmd->add_option("--config", params_config, "scene configuration");
+  app.add_subcommand("scenarios", "list the scenarios");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (run_cmd->parsed()) return run(o);
+    if (params_cmd->parsed()) {
+      const Params defaults = load_model(params_config.empty() ? default_config_path() : params_config)->defaults;
+      std::printf("%-36s %12s  %-6s %-22s %s\n", "key", "default", "unit", "range", "meaning");
+      for (const ParamSpec& s : param_specs()) {
+        char range[64];
+        std::snprintf(range, sizeof range, "[%g, %g]", s.min, s.max);
+        std::printf("%-36s %12g  %-6s %-22s %s\n", s.key, defaults.*(s.member), s.unit, range, s.help);
+      }
+      return 0;
+    }
+    if (app.got_subcommand("scenarios")) {
+      for (const ScenarioInfo& s : scenarios()) std::printf("%-8s %s\n", s.name, s.description);
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "graspd: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

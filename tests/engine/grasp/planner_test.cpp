@@ -1,0 +1,87 @@
+#include "engine/grasp/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include "support/test_support.hpp"
+
+namespace graspd::engine {
+namespace {
+
+HandConfiguration start_near(const Model& m, const Pose& world_T_object) {
+  HandConfiguration q;
+  q.theta_rad = Eigen::Map<const Eigen::VectorXd>(m.hand.home_finger_rad.data(), m.finger_dof_count());
+  q.world_T_palm.rotation = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();
+  q.world_T_palm.translation_m = world_T_object.translation_m - q.world_T_palm.rotation * m.hand.grasp_centre_palm_m +
+                                 Vec3(0.01, -0.005, 0.01);
+  return q;
+}
+
+// From a start near the object the contact distances close (eps_contact -> 0) and the null-space
+// term lowers eps_grasp, for every object shape.
+TEST(Planner, ConvergesFromNearTheObject) {
+  auto m = load_model(test::default_config());
+  PlannerData data;
+  resize_planner(*m, data);
+  Pose object_pose;
+  object_pose.translation_m = {0.5, 0.0, 0.8};
+  for (const ObjectModel& object : test::every_shape()) {
+    HandConfiguration q = start_near(*m, object_pose);
+    plan_step(*m, m->defaults, object, object_pose, Vec6::Zero(), q, data);
+    const Evaluation first = data.evaluation;
+    double grasp_at_1s = 0;
+    for (int i = 0; i < 3000; ++i) {
+      plan_step(*m, m->defaults, object, object_pose, Vec6::Zero(), q, data);
+      if (i == 999) grasp_at_1s = data.evaluation.grasp;
+    }
+    EXPECT_LT(data.evaluation.contact, 1e-6) << object.name << " first " << first.contact;
+    EXPECT_LT(data.evaluation.grasp, first.grasp) << object.name;
+    EXPECT_LE(data.evaluation.grasp, grasp_at_1s + 1e-9) << object.name;
+  }
+}
+
+// The contact term alone closes l geometrically: l_{k+1} ~ (1 - dt gamma_c) l_k.
+TEST(Planner, ContactTermDecaysAtGammaC) {
+  auto m = load_model(test::default_config());
+  PlannerData data;
+  resize_planner(*m, data);
+  Params p = m->defaults;
+  p.gamma_g = 0.0;
+  p.max_palm_speed_m_s = p.max_joint_speed_rad_s = p.max_palm_rate_rad_s = 100.0;
+  Pose object_pose;
+  object_pose.translation_m = {0.5, 0.0, 0.8};
+  const ObjectModel object = test::every_shape()[0];
+  HandConfiguration q = start_near(*m, object_pose);
+  plan_step(*m, p, object, object_pose, Vec6::Zero(), q, data);
+  const double l0 = data.contacts.distance_m.norm();
+  const int steps = 20;  // each call evaluates at q, then steps: the last one sees q after `steps` steps
+  for (int i = 0; i < steps; ++i) plan_step(*m, p, object, object_pose, Vec6::Zero(), q, data);
+  const double expected = l0 * std::pow(1.0 - p.dt_s * p.gamma_c_per_s, steps - 1);
+  EXPECT_NEAR(data.contacts.distance_m.norm(), expected, 0.05 * expected);
+  EXPECT_LT(data.contacts.distance_m.norm(), 0.8 * l0);
+}
+
+// With the object moving, the compensation term carries the palm: contact distances stay put.
+TEST(Planner, CompensationFollowsAMovingObject) {
+  auto m = load_model(test::default_config());
+  PlannerData data;
+  resize_planner(*m, data);
+  Params p = m->defaults;
+  Pose object_pose;
+  object_pose.translation_m = {0.5, 0.0, 0.8};
+  const ObjectModel object = test::every_shape()[2];
+  HandConfiguration q = start_near(*m, object_pose);
+  for (int i = 0; i < 1500; ++i) plan_step(*m, p, object, object_pose, Vec6::Zero(), q, data);
+  ASSERT_LT(data.evaluation.contact, 1e-6);
+  Vec6 dc;
+  dc << 0.0002, -0.0001, 0.0001, 0.0, 0.0, 0.002;  // 0.2 m/s and 2 rad/s, per 1 ms step
+  double worst = 0;
+  for (int i = 0; i < 200; ++i) {
+    object_pose = displace(object_pose, dc);
+    plan_step(*m, p, object, object_pose, dc, q, data);
+    worst = std::max(worst, data.evaluation.contact);
+  }
+  EXPECT_LT(worst, 1e-5);
+}
+
+}  // namespace
+}  // namespace graspd::engine
