@@ -17,10 +17,16 @@ target_include_directories(graspd_geometry PRIVATE ${QHULL_INCLUDE})
 graspd_engine_part(model DEPS graspd_geometry nlohmann_json::nlohmann_json PRIVATE_LIBS PkgConfig::URDFDOM)
 target_compile_definitions(graspd_model PRIVATE GRASPD_DEFAULT_ASSET_DIR="${GRASPD_ASSET_DIR}")
 graspd_engine_part(kinematics DEPS graspd_model)
+graspd_engine_part(world DEPS graspd_kinematics PRIVATE_LIBS PkgConfig::ODE)
 graspd_engine_part(grasp DEPS graspd_kinematics)
+graspd_engine_part(control DEPS graspd_kinematics)
 graspd_engine_part(sensors DEPS graspd_grasp)
-graspd_engine_part(loop DEPS graspd_grasp)
+graspd_engine_part(loop DEPS graspd_grasp graspd_control)
 graspd_engine_part(scenario DEPS graspd_loop)
+# The loop's runner owns a thread; its reset command builds setups with the scenario part (a
+# cycle of two static libraries, which CMake links by repeating them).
+find_package(Threads REQUIRED)
+target_link_libraries(graspd_loop PUBLIC Threads::Threads graspd_scenario)
 
 # Everything, for the binaries.
 add_library(graspd_engine INTERFACE)

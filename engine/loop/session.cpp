@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "engine/control/control.hpp"
+
 namespace graspd::engine {
 namespace {
 
@@ -25,6 +27,9 @@ void apply_setup(const Model& model, SessionData& d) {
   d.previous_belief = s.world_T_object;
   d.planner.pending_object_twist.setZero();
   d.virtual_object = VirtualObject{};
+  d.drag = DragState{};
+  d.disturbance_count = 0;
+  d.object_velocity_m_s.setZero();
   d.next_action = 0;
   if (s.virtual_approach) {
     start_virtual_approach(model, d.params, d.hand.world_T_palm, d.world_T_object_belief, 0.0, d.virtual_object);
@@ -43,6 +48,38 @@ void timed(SessionData& d, int stage, F&& f) {
   d.timing.total_s[stage] += s;
 }
 
+/// Without physics, disturbances move the object as a point mass with strong damping (10 1/s),
+/// and the drag spring pulls it like in the world; the hand does not push it.
+void step_object_without_physics(const ObjectModel& object, const Params& p, SessionData& d) {
+  const double dt = p.dt_s;
+  Vec3 force = Vec3::Zero();
+  d.disturbance_force_N.setZero();
+  for (std::size_t i = 0; i < d.disturbance_count;) {
+    Disturbance& dist = d.disturbances[i];
+    if (dist.impulse) {
+      d.object_velocity_m_s += dist.vector / object.mass_kg;
+      d.disturbance_force_N += dist.vector / dt;
+    } else if (d.t_s < dist.until_s) {
+      force += dist.vector;
+      d.disturbance_force_N += dist.vector;
+    }
+    if (dist.impulse || d.t_s >= dist.until_s) d.disturbances[i] = d.disturbances[--d.disturbance_count];
+    else ++i;
+  }
+  if (d.drag.active) {
+    const Vec3 grab = d.world_T_object_true * d.drag.grab_point_object_m;
+    d.drag.applied_force_N = drag_force(p, object.mass_kg, grab, d.object_velocity_m_s, d.drag.target_world_m);
+    force += d.drag.applied_force_N;
+  } else {
+    d.drag.applied_force_N.setZero();
+  }
+  const bool moving = force.squaredNorm() > 0.0 || d.object_velocity_m_s.squaredNorm() > 1e-18;
+  if (!moving) return;
+  d.object_velocity_m_s += force / object.mass_kg * dt;
+  d.object_velocity_m_s *= std::max(0.0, 1.0 - 10.0 * dt);
+  d.world_T_object_true.translation_m += d.object_velocity_m_s * dt;
+}
+
 }  // namespace
 
 const char* event_name(EventType type) {
@@ -53,6 +90,19 @@ const char* event_name(EventType type) {
     case EventType::BeliefShift: return "belief_shift";
     case EventType::NumericalFault: return "numerical_fault";
     case EventType::Reset: return "reset";
+    case EventType::DragStarted: return "drag_started";
+    case EventType::DragEnded: return "drag_ended";
+    case EventType::Impulse: return "impulse";
+    case EventType::ForceStarted: return "force_started";
+    case EventType::ObjectMoved: return "object_moved";
+    case EventType::ParamsChanged: return "params_changed";
+    case EventType::Paused: return "paused";
+    case EventType::Resumed: return "resumed";
+    case EventType::LimitHit: return "limit_hit";
+    case EventType::Touch: return "touch";
+    case EventType::Release: return "release";
+    case EventType::LiftStarted: return "lift_started";
+    case EventType::PushApplied: return "push_applied";
   }
   return "unknown";
 }
@@ -62,7 +112,7 @@ const char* stage_name(int stage) {
   return stage >= 0 && stage < kStageCount ? names[stage] : "unknown";
 }
 
-void log_event(SessionData& d, EventType type, const Vec3& v) {
+void log_event(SessionData& d, EventType type, const Vec3& v, const Vec3& w) {
   if (d.events.size() >= d.events.capacity()) {
     ++d.events_dropped;
     return;
@@ -70,7 +120,7 @@ void log_event(SessionData& d, EventType type, const Vec3& v) {
   Event e;
   e.t_s = d.t_s;
   e.type = type;
-  e.values = {v.x(), v.y(), v.z(), 0.0, 0.0, 0.0};
+  e.values = {v.x(), v.y(), v.z(), w.x(), w.y(), w.z()};
   d.events.push_back(e);
 }
 
@@ -147,8 +197,9 @@ void step_session(const Model& model, SessionData& d) {
   });
   bool fault = false;
   timed(d, kStageStep, [&] {
+    step_object_without_physics(object, p, d);
     fault = !all_finite(d.hand) || !std::isfinite(d.planner.evaluation.grasp) ||
-            !std::isfinite(d.planner.evaluation.contact);
+            !std::isfinite(d.planner.evaluation.contact) || !d.world_T_object_true.all_finite();
     d.t_s += p.dt_s;
     ++d.tick;
   });

@@ -21,6 +21,19 @@ enum class EventType {
   BeliefShift,      ///< a new estimate shifted the believed pose by values[0..2] (m)
   NumericalFault,   ///< a non-finite or exploding value; the session was reset
   Reset,
+  DragStarted,      ///< values: target (m)
+  DragEnded,        ///< values: last applied force (N)
+  Impulse,          ///< values: impulse (N s) and the point (m) where it acted
+  ForceStarted,     ///< values: force (N) and point (m)
+  ObjectMoved,      ///< kinematic move; values: new position (m)
+  ParamsChanged,
+  Paused,
+  Resumed,
+  LimitHit,         ///< a safety or step limit clamped a command; values: dof, value
+  Touch,            ///< a pad started touching; values[0]: pad index
+  Release,          ///< a pad stopped touching; values[0]: pad index
+  LiftStarted,
+  PushApplied,      ///< scenario push; values: impulse (N s)
 };
 const char* event_name(EventType type);
 
@@ -60,6 +73,31 @@ struct StageTimes {
   std::array<double, kStageCount> total_s{};
 };
 
+/// The drag spring on the object: grabbed at a point, pulled towards a moving target.
+struct DragState {
+  bool active = false;
+  Vec3 grab_point_object_m = Vec3::Zero();  ///< where the object was grabbed, object frame
+  Vec3 target_world_m = Vec3::Zero();
+  Vec3 applied_force_N = Vec3::Zero();      ///< what the spring applied in the last tick
+};
+
+/// A force (and torque) on the object for a while, or an impulse at the next tick.
+struct Disturbance {
+  bool impulse = false;
+  Vec3 vector = Vec3::Zero();           ///< N for a force, N s for an impulse
+  Vec3 point_world_m = Vec3::Zero();    ///< where it acts
+  Vec3 torque_Nm = Vec3::Zero();        ///< extra torque (forces only)
+  double until_s = 0.0;                 ///< forces: applied while t < until_s
+};
+inline constexpr std::size_t kMaxDisturbances = 16;
+
+/// Run control requested through commands (the paced runner honours it).
+struct RunControl {
+  bool paused = false;
+  std::int64_t steps_requested = 0;  ///< ticks to run while paused
+  double time_scale = 1.0;           ///< < 1: slow motion (the runner ticks the session less often)
+};
+
 struct SessionData {
   SessionSetup setup;     ///< to reset to
   Params params;
@@ -78,6 +116,13 @@ struct SessionData {
   double eps_contact_true = 0.0;
   PlanStepInfo last_step;
   std::size_t next_action = 0;
+
+  DragState drag;
+  std::array<Disturbance, kMaxDisturbances> disturbances{};
+  std::size_t disturbance_count = 0;
+  Vec3 disturbance_force_N = Vec3::Zero();  ///< total disturbance force applied in the last tick
+  RunControl control;
+  Vec3 object_velocity_m_s = Vec3::Zero();  ///< physics none: the object as a damped point mass
 
   std::vector<Event> events;    ///< capacity reserved; `events_dropped` counts overflow
   std::size_t events_dropped = 0;
@@ -102,6 +147,6 @@ void reset_session(const Model& model, SessionData& data);
 void step_session(const Model& model, SessionData& data);
 
 /// Appends an event (no allocation while within the reserved capacity).
-void log_event(SessionData& data, EventType type, const Vec3& v = Vec3::Zero());
+void log_event(SessionData& data, EventType type, const Vec3& v = Vec3::Zero(), const Vec3& w = Vec3::Zero());
 
 }  // namespace graspd::engine
