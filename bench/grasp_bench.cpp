@@ -9,7 +9,7 @@ namespace {
 using namespace graspd::engine;
 
 struct GraspFixture {
-  std::shared_ptr<const Model> model = load_model(default_config());
+  std::shared_ptr<const Model> model = load_model(default_config_path());
   std::unique_ptr<SessionData> session;
   const ObjectModel* object = nullptr;
   GraspFixture() {
