@@ -1,0 +1,67 @@
+// The state of a session at one tick, as the server publishes it: sized once per model (the
+// vectors are allocated by `make_snapshot`), then filled in place every tick without allocation.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "engine/loop/session.hpp"
+
+namespace graspd::engine {
+
+/// A pose as position (m) and unit quaternion (w, x, y, z).
+struct PoseValues {
+  std::array<double, 3> position_m{};
+  std::array<double, 4> quaternion_wxyz{1, 0, 0, 0};
+};
+
+/// Lateness of the loop's ticks against their absolute deadlines.
+struct LoopTiming {
+  std::int64_t ticks = 0;              ///< loop periods run
+  std::int64_t missed_ticks = 0;       ///< periods that started more than one period late
+  std::int64_t max_consecutive_missed = 0;
+  std::int64_t consecutive_missed = 0;
+  double lateness_p50_s = 0, lateness_p99_s = 0, lateness_max_s = 0;
+  double tick_cost_mean_s = 0;         ///< mean wall time of one session tick
+};
+
+struct Snapshot {
+  double t_s = 0;
+  std::int64_t tick = 0;
+  std::int64_t wall_ns = 0;  ///< steady_clock time when the snapshot was filled
+  bool paused = false;
+  double time_scale = 1;
+  double eps_grasp = 0, eps_contact = 0, eps_contact_true = 0;
+  std::array<double, 8> eps_components{};  ///< kEvaluationNames order
+  double joint_limit_barrier = 0, self_collision_barrier = 0, pad_alignment = 0;
+  bool approach_active = false;
+  std::vector<double> contact_distance_m;       ///< l_k per pad (the planner's, against the belief)
+  std::vector<double> contact_distance_true_m;  ///< per pad, against the true object pose
+  std::vector<double> theta_rad;                ///< finger joints, HandModel::finger_dofs order
+  PoseValues world_T_palm, world_T_object_true, world_T_object_estimate, grasp_target;
+  std::vector<PoseValues> world_T_link;         ///< every robot link (hand subtree from the planner's FK)
+  /// Pad contact state and normal force: zeros until the physics driver provides them
+  /// (SessionData has no such fields yet).
+  std::vector<std::uint8_t> pad_touching_placeholder;
+  std::vector<double> pad_force_N_placeholder;
+  bool drag_active = false;
+  std::array<double, 3> drag_target_world_m{};
+  std::array<double, 3> drag_force_N{};
+  std::array<double, 3> disturbance_force_N{};
+  std::size_t disturbance_count = 0;
+  std::array<double, kStageCount> stage_last_s{};
+  std::array<double, kStageCount> stage_total_s{};
+  std::size_t events_dropped = 0;
+  LoopTiming loop;
+};
+
+/// A snapshot sized for `model`.
+Snapshot make_snapshot(const Model& model);
+
+/// Copies the session's state into `out` (sized by make_snapshot for the same model). No allocation.
+void fill_snapshot(const Model& model, const SessionData& data, Snapshot& out);
+
+PoseValues pose_values(const Pose& pose);
+
+}  // namespace graspd::engine
