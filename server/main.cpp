@@ -2,11 +2,13 @@
 // what can be set and run. (`serve` joins when the server exists.)
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
 #include "engine/scenario/scenario.hpp"
+#include "server/server.hpp"
 
 namespace {
 
@@ -95,9 +97,35 @@ int main(int argc, char** argv) {
   params_cmd->add_option("--config", params_config, "scene configuration");
   app.add_subcommand("scenarios", "list the scenarios");
 
+  // serve: HTTP and WebSocket on one port (server/server.hpp).
+  graspd::server::ServeOptions serve_o;
+  std::string serve_token;
+  auto* serve_cmd = app.add_subcommand("serve", "serve live sessions over HTTP and WebSocket");
+  serve_cmd->add_option("--host", serve_o.config.host, "address to listen on")->capture_default_str();
+  serve_cmd->add_option("--port", serve_o.config.port, "port (0: any free port)")->capture_default_str();
+  serve_cmd->add_option("--token", serve_token, "token for control (default: env GRASPD_TOKEN)");
+  serve_cmd->add_option("--web", serve_o.config.web_dir, "folder of the built web client, served at /");
+  serve_cmd->add_option("--max-sessions", serve_o.config.manager.max_sessions, "sessions at most")
+      ->capture_default_str();
+  serve_cmd->add_option("--config", serve_o.scene_config, "scene configuration (default: assets/config/default.json)");
+  serve_cmd->add_option("--allow-origin", serve_o.config.allowed_origins,
+                        "WebSocket Origin allowed (repeat; default: the server's own)");
+  serve_cmd->add_option("--idle-expiry", serve_o.config.manager.idle_expiry_s, "seconds before an idle session is deleted")
+      ->capture_default_str();
+  serve_cmd->add_option("--recording-window", serve_o.config.manager.recording_window_s,
+                        "seconds of 1 kHz telemetry kept per session")
+      ->capture_default_str();
+  serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (run_cmd->parsed()) return run(o);
+    if (serve_cmd->parsed()) {
+      if (serve_token.empty())
+        if (const char* env = std::getenv("GRASPD_TOKEN")) serve_token = env;
+      serve_o.config.token = serve_token;
+      return graspd::server::serve(serve_o);
+    }
     if (params_cmd->parsed()) {
       const Params defaults = load_model(params_config.empty() ? default_config_path() : params_config)->defaults;
       std::printf("%-36s %12s  %-6s %-22s %s\n", "key", "default", "unit", "range", "meaning");

@@ -1,0 +1,46 @@
+// What every part of the server shares: the configuration and the sessions.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "server/session_manager.hpp"
+
+namespace graspd::server {
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";
+  unsigned short port = 8080;
+  std::string token;                      ///< empty: no token (loopback only)
+  std::string web_dir;                    ///< served at /, empty: none
+  std::vector<std::string> allowed_origins;  ///< empty: the server's own http://host:port origins
+  std::size_t max_message_bytes = 64 * 1024;
+  std::size_t max_body_bytes = 64 * 1024;
+  double command_rate_hz = 200;           ///< per connection, token bucket
+  double command_burst = 200;
+  std::size_t max_connections = 256;
+  std::size_t max_reliable_queue = 1024;  ///< events and replies per client before a disconnect
+  double publish_rate_hz = 240;           ///< the publisher's tick; client rates are up to 120 Hz
+  double max_client_rate_hz = 120;
+  int io_threads = 2;
+  ManagerOptions manager;
+};
+
+struct ServerContext {
+  ServerConfig config;
+  SessionManager sessions;
+  std::atomic<std::size_t> connections{0};
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  ServerContext(ServerConfig c, std::shared_ptr<const engine::Model> model)
+      : config(std::move(c)), sessions(std::move(model), config.manager) {}
+
+  /// True when `origin` may open a WebSocket or mutate over REST.
+  bool origin_allowed(const std::string& origin) const;
+  /// Token check: 1 valid, 0 absent, -1 wrong. With no token configured, always 1.
+  int check_token(const std::string& presented, bool present) const;
+};
+
+}  // namespace graspd::server

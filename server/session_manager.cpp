@@ -1,0 +1,319 @@
+#include "server/session_manager.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "engine/scenario/scenario.hpp"
+
+namespace graspd::server {
+
+using nlohmann::json;
+using namespace graspd::engine;
+
+void LatencyHistogram::add_us(double us) {
+  const auto bin = us <= 0 ? 0 : (us >= static_cast<double>(kBins) ? kBins : static_cast<std::size_t>(us));
+  bins_[bin].fetch_add(1, std::memory_order_relaxed);
+  count_.fetch_add(1, std::memory_order_relaxed);
+}
+
+double LatencyHistogram::quantile_us(double q) const {
+  const std::int64_t n = count();
+  if (n == 0) return 0;
+  const auto target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n)));
+  std::int64_t seen = 0;
+  for (std::size_t i = 0; i <= kBins; ++i) {
+    seen += bins_[i].load(std::memory_order_relaxed);
+    if (seen >= target) return static_cast<double>(i) + 0.5;
+  }
+  return static_cast<double>(kBins);
+}
+
+void LatencyHistogram::reset() {
+  for (std::size_t i = 0; i <= kBins; ++i) bins_[i].store(0, std::memory_order_relaxed);
+  count_.store(0);
+}
+
+std::int64_t ServerSession::now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model_, std::unique_ptr<SessionData> data,
+                             const ManagerOptions& options)
+    : id(std::move(id_)),
+      model(std::move(model_)),
+      scenario(data->setup.scenario),
+      object(data->setup.object),
+      object_name(model->objects[static_cast<std::size_t>(data->setup.object)].name),
+      created(std::chrono::steady_clock::now()),
+      event_log_size_(options.event_log_size),
+      latest_(make_snapshot(*model)),
+      params_(data->params),
+      setup_params_(data->setup.params),
+      scenario_now_(data->setup.scenario),
+      last_activity_ns_(now_ns()) {
+  const auto rows = static_cast<std::size_t>(std::ceil(options.recording_window_s / data->params.dt_s));
+  window_ = Recording(data->recording.columns(), std::max<std::size_t>(rows, 16));
+  row_.resize(window_.column_count());
+  RunnerOptions ro;
+  ro.realtime = options.realtime;
+  runner_ = std::make_unique<SessionRunner>(model, std::move(data), ro);
+  runner_->start();
+}
+
+ServerSession::~ServerSession() { runner_->stop(); }
+
+bool ServerSession::post(const Command& c) {
+  if (!runner_->post(c)) return false;
+  std::lock_guard lock(mu_);
+  if (c.type == CommandType::SetParams) {
+    for (std::uint32_t i = 0; i < c.param_count; ++i) set_param(params_, fixed_view(c.params[i].key), c.params[i].value);
+  } else if (c.type == CommandType::Reset) {
+    for (std::uint32_t i = 0; i < c.param_count; ++i)
+      set_param(setup_params_, fixed_view(c.params[i].key), c.params[i].value);
+    params_ = setup_params_;
+    if (!fixed_view(c.scenario).empty()) scenario_now_ = std::string(fixed_view(c.scenario));
+  }
+  return true;
+}
+
+std::string ServerSession::current_scenario() {
+  std::lock_guard lock(mu_);
+  return scenario_now_;
+}
+
+Params ServerSession::params() {
+  std::lock_guard lock(mu_);
+  return params_;
+}
+
+std::vector<std::pair<std::uint64_t, Event>> ServerSession::pump() {
+  std::vector<std::pair<std::uint64_t, Event>> fresh;
+  std::lock_guard lock(mu_);
+  while (runner_->rows().try_pop(row_.data())) {
+    const auto out = window_.append();
+    std::copy(row_.begin(), row_.end(), out.begin());
+  }
+  Event e;
+  while (runner_->events().try_pop(e)) {
+    fresh.emplace_back(++event_seq_, e);
+    event_log_.emplace_back(event_seq_, e);
+    if (event_log_.size() > event_log_size_) event_log_.pop_front();
+  }
+  if (runner_->snapshots().update()) latest_ = runner_->snapshots().front();
+  return fresh;
+}
+
+Snapshot ServerSession::latest() {
+  std::lock_guard lock(mu_);
+  return latest_;
+}
+
+double ServerSession::idle_s() const { return static_cast<double>(now_ns() - last_activity_ns_.load()) * 1e-9; }
+
+json ServerSession::summary() {
+  pump();
+  const Snapshot s = latest();
+  return {{"id", id},
+          {"scenario", current_scenario()},
+          {"object", object_name},
+          {"t_s", s.t_s},
+          {"tick", s.tick},
+          {"paused", s.paused},
+          {"time_scale", s.time_scale},
+          {"clients", client_count()},
+          {"age_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - created).count()},
+          {"idle_s", idle_s()}};
+}
+
+json ServerSession::inspect() {
+  json j = summary();
+  j["snapshot"] = snapshot_json(*model, latest());
+  json p = json::object();
+  const Params values = params();
+  for (const ParamSpec& spec : param_specs()) p[spec.key] = values.*(spec.member);
+  j["params"] = p;
+  j["columns"] = columns();
+  {
+    std::lock_guard lock(mu_);
+    j["recording"] = {{"rows", window_.size()}, {"capacity_rows", window_.capacity()}, {"total_rows", window_.total_rows()}};
+  }
+  j["publish_latency_us"] = {{"count", publish_latency.count()},
+                             {"p50", publish_latency.quantile_us(0.5)},
+                             {"p99", publish_latency.quantile_us(0.99)}};
+  j["rows_dropped"] = runner_->rows_dropped();
+  j["events_dropped"] = runner_->events_dropped();
+  j["recent_events"] = recent_events(50);
+  return j;
+}
+
+std::string ServerSession::export_csv(double from_s, double to_s) {
+  pump();
+  std::ostringstream out;
+  std::lock_guard lock(mu_);
+  window_.write_csv(out, from_s, to_s);
+  return out.str();
+}
+
+json ServerSession::export_json(double from_s, double to_s) {
+  pump();
+  std::lock_guard lock(mu_);
+  json rows = json::array();
+  const int t_col = window_.column("t");
+  for (std::size_t r = 0; r < window_.size(); ++r) {
+    const auto v = window_.row(r);
+    if (t_col >= 0 && (v[static_cast<std::size_t>(t_col)] < from_s || v[static_cast<std::size_t>(t_col)] > to_s)) continue;
+    json row = json::array();
+    for (double x : v) row.push_back(std::isfinite(x) ? json(x) : json(nullptr));
+    rows.push_back(std::move(row));
+  }
+  return {{"columns", window_.columns()}, {"rows", rows}};
+}
+
+json ServerSession::history(double seconds, std::size_t every) {
+  std::lock_guard lock(mu_);
+  json rows = json::array();
+  const int t_col = window_.column("t");
+  const std::size_t n = window_.size();
+  if (n > 0 && t_col >= 0) {
+    const double t_end = window_.at(n - 1, t_col);
+    for (std::size_t r = 0; r < n; r += std::max<std::size_t>(every, 1)) {
+      if (window_.at(r, t_col) < t_end - seconds) continue;
+      json row = json::array();
+      for (double x : window_.row(r)) row.push_back(std::isfinite(x) ? json(x) : json(nullptr));
+      rows.push_back(std::move(row));
+    }
+  }
+  return {{"columns", window_.columns()}, {"rows", rows}, {"every_ticks", every}, {"seconds", seconds}};
+}
+
+json ServerSession::recent_events(std::size_t n) {
+  std::lock_guard lock(mu_);
+  json out = json::array();
+  const std::size_t start = event_log_.size() > n ? event_log_.size() - n : 0;
+  for (std::size_t i = start; i < event_log_.size(); ++i) out.push_back(event_json(event_log_[i].second, event_log_[i].first));
+  return out;
+}
+
+bool ServerSession::add_client(const std::shared_ptr<WsSession>& c, std::size_t max_clients) {
+  std::lock_guard lock(mu_);
+  std::erase_if(clients_, [](const auto& w) { return w.expired(); });
+  if (clients_.size() >= max_clients) return false;
+  clients_.push_back(c);
+  return true;
+}
+
+void ServerSession::remove_client(const WsSession* c) {
+  std::lock_guard lock(mu_);
+  std::erase_if(clients_, [c](const auto& w) {
+    auto p = w.lock();
+    return !p || p.get() == c;
+  });
+  touch();
+}
+
+std::vector<std::shared_ptr<WsSession>> ServerSession::clients() {
+  std::lock_guard lock(mu_);
+  std::vector<std::shared_ptr<WsSession>> out;
+  for (const auto& w : clients_)
+    if (auto p = w.lock()) out.push_back(std::move(p));
+  return out;
+}
+
+std::size_t ServerSession::client_count() { return clients().size(); }
+
+SessionManager::SessionManager(std::shared_ptr<const Model> model, ManagerOptions options)
+    : model_(std::move(model)), options_(options) {}
+
+SessionManager::~SessionManager() { stop_all(); }
+
+std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenario, const Params& params,
+                                                      const std::string& object) {
+  const int object_index = model_->object_index(object.empty() ? model_->default_object : object);
+  if (object_index < 0) throw std::invalid_argument("object '" + object + "' does not exist in the scene");
+  {
+    std::lock_guard lock(mu_);
+    if (sessions_.size() >= options_.max_sessions)
+      throw AdmissionError("the server runs " + std::to_string(sessions_.size()) + " sessions, the maximum (--max-sessions " +
+                           std::to_string(options_.max_sessions) + "); delete one first");
+    // Measured capacity: the loops' CPU share and their missed ticks.
+    const double cores = std::max(1u, std::thread::hardware_concurrency());
+    double load = 0, worst_miss = 0, cost = 0;
+    std::string worst;
+    for (const auto& [id, s] : sessions_) {
+      const LoopTiming t = s->loop_timing();
+      cost = std::max(cost, s->tick_cost_mean_s());
+      load += s->tick_cost_mean_s() * 1000.0;
+      if (t.ticks >= 2000) {
+        const double miss = static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks);
+        if (miss > worst_miss) worst_miss = miss, worst = id;
+      }
+    }
+    const double new_load = (load + cost * 1000.0) / cores;
+    if (!sessions_.empty() && new_load > options_.max_cpu_load) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the machine cannot run another session in real time: the loops would take %.0f%% of %g cores "
+                    "(limit %.0f%%)",
+                    new_load * 100, cores, options_.max_cpu_load * 100);
+      throw AdmissionError(buf);
+    }
+    if (worst_miss > 0.02) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the machine cannot run another session in real time: session %s already misses %.1f%% of its "
+                    "1 kHz ticks",
+                    worst.c_str(), worst_miss * 100);
+      throw AdmissionError(buf);
+    }
+  }
+  const SessionSetup setup = make_setup(*model_, scenario, params, object_index, 1, 3600.0);
+  auto data = make_session(*model_, setup, 64);
+  std::lock_guard lock(mu_);
+  std::string id = std::to_string(next_id_++);
+  id.insert(0, 1, 's');
+  auto session = std::make_shared<ServerSession>(id, model_, std::move(data), options_);
+  sessions_[id] = session;
+  return session;
+}
+
+std::shared_ptr<ServerSession> SessionManager::find(const std::string& id) {
+  std::lock_guard lock(mu_);
+  const auto it = sessions_.find(id);
+  return it == sessions_.end() ? nullptr : it->second;
+}
+
+std::vector<std::shared_ptr<ServerSession>> SessionManager::list() {
+  std::lock_guard lock(mu_);
+  std::vector<std::shared_ptr<ServerSession>> out;
+  for (const auto& [id, s] : sessions_) out.push_back(s);
+  return out;
+}
+
+bool SessionManager::remove(const std::string& id) {
+  std::shared_ptr<ServerSession> s;
+  {
+    std::lock_guard lock(mu_);
+    const auto it = sessions_.find(id);
+    if (it == sessions_.end()) return false;
+    s = it->second;
+    sessions_.erase(it);
+  }
+  s->stop();
+  return true;
+}
+
+std::vector<std::string> SessionManager::expire_idle() {
+  std::vector<std::string> ids;
+  for (const auto& s : list())
+    if (s->client_count() == 0 && s->idle_s() > options_.idle_expiry_s) ids.push_back(s->id);
+  for (const auto& id : ids) remove(id);
+  return ids;
+}
+
+void SessionManager::stop_all() {
+  for (const auto& s : list()) s->stop();
+}
+
+}  // namespace graspd::server

@@ -1,0 +1,146 @@
+// The server's sessions: each owns a SessionRunner (its 1 kHz loop thread) and the server-side
+// copies of what the loop hands over (the recording window, the event log, the latest
+// snapshot), so REST export and late joiners never touch loop data. Admission control refuses
+// sessions beyond the configured maximum or the measured capacity of the machine.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "engine/loop/runner.hpp"
+#include "server/json_codec.hpp"
+
+namespace graspd::server {
+
+class WsSession;
+
+struct ManagerOptions {
+  std::size_t max_sessions = 4;
+  std::size_t max_clients_per_session = 32;
+  double recording_window_s = 60.0;
+  double idle_expiry_s = 600.0;
+  std::size_t event_log_size = 10000;
+  bool realtime = false;
+  double max_cpu_load = 0.75;  ///< refuse a session when the loops' estimated share of all cores would exceed this
+};
+
+/// Microsecond histogram for the snapshot-to-socket-write time (any thread).
+class LatencyHistogram {
+ public:
+  static constexpr std::size_t kBins = 100000;  ///< 1 us bins up to 100 ms
+  void add_us(double us);
+  double quantile_us(double q) const;
+  std::int64_t count() const { return count_.load(std::memory_order_relaxed); }
+  void reset();
+
+ private:
+  std::unique_ptr<std::atomic<std::uint32_t>[]> bins_ = std::make_unique<std::atomic<std::uint32_t>[]>(kBins + 1);
+  std::atomic<std::int64_t> count_{0};
+};
+
+class ServerSession {
+ public:
+  ServerSession(std::string id, std::shared_ptr<const engine::Model> model, std::unique_ptr<engine::SessionData> data,
+                const ManagerOptions& options);
+  ~ServerSession();
+
+  const std::string id;
+  const std::shared_ptr<const engine::Model> model;
+  const std::string scenario;  ///< at creation; current_scenario() after resets
+  std::string current_scenario();
+  const int object;
+  const std::string object_name;
+  const std::chrono::steady_clock::time_point created;
+
+  /// Moves the loop's new rows, events and snapshot into the server-side copies; returns the
+  /// new events (for the publisher). Any thread; serialised inside.
+  std::vector<std::pair<std::uint64_t, engine::Event>> pump();
+  /// Queues a command for the loop; false when the mailbox is full.
+  bool post(const engine::Command& c);
+
+  /// The newest snapshot (a copy).
+  engine::Snapshot latest();
+  nlohmann::json summary();
+  nlohmann::json inspect();
+  /// The recording window as CSV or JSON, rows with t in [from, to].
+  std::string export_csv(double from_s, double to_s);
+  nlohmann::json export_json(double from_s, double to_s);
+  /// The last `seconds` of the recording, every `every`-th row (for hello).
+  nlohmann::json history(double seconds, std::size_t every);
+  nlohmann::json recent_events(std::size_t n);
+  const std::vector<std::string>& columns() const { return runner_->columns(); }
+  engine::LoopTiming loop_timing() const { return runner_->timing(); }
+  double tick_cost_mean_s() const { return runner_->tick_cost_mean_s(); }
+  engine::Params params();
+
+  void touch() { last_activity_ns_.store(now_ns()); }
+  double idle_s() const;
+
+  // Clients (WebSocket sessions), managed by the ws code.
+  bool add_client(const std::shared_ptr<WsSession>& c, std::size_t max_clients);
+  void remove_client(const WsSession* c);
+  std::vector<std::shared_ptr<WsSession>> clients();
+  std::size_t client_count();
+
+  LatencyHistogram publish_latency;  ///< snapshot filled -> telemetry frame written to a socket
+  std::atomic<std::uint64_t> telemetry_seq{0};
+
+  static std::int64_t now_ns();
+  void stop() { runner_->stop(); }
+
+ private:
+  std::unique_ptr<engine::SessionRunner> runner_;
+  std::mutex mu_;  // guards everything below (never taken by the loop thread)
+  engine::Recording window_;
+  std::vector<double> row_;
+  std::deque<std::pair<std::uint64_t, engine::Event>> event_log_;
+  std::uint64_t event_seq_ = 0;
+  std::size_t event_log_size_;
+  engine::Snapshot latest_;
+  engine::Params params_, setup_params_;  // mirrored from accepted commands (the loop's copy is not read)
+  std::string scenario_now_;
+  std::vector<std::weak_ptr<WsSession>> clients_;
+  std::atomic<std::int64_t> last_activity_ns_;
+};
+
+/// Thrown by create() when admission control refuses; `what()` says why.
+struct AdmissionError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class SessionManager {
+ public:
+  SessionManager(std::shared_ptr<const engine::Model> model, ManagerOptions options);
+  ~SessionManager();
+
+  /// Creates and starts a session. Throws std::invalid_argument for a bad scenario/params/object
+  /// and AdmissionError when refused.
+  std::shared_ptr<ServerSession> create(const std::string& scenario, const engine::Params& params,
+                                        const std::string& object);
+  std::shared_ptr<ServerSession> find(const std::string& id);
+  std::vector<std::shared_ptr<ServerSession>> list();
+  bool remove(const std::string& id);
+  /// Deletes sessions idle (no clients, no requests) for longer than the expiry; returns their ids.
+  std::vector<std::string> expire_idle();
+  void stop_all();
+
+  const engine::Model& model() const { return *model_; }
+  const std::shared_ptr<const engine::Model>& model_ptr() const { return model_; }
+  const ManagerOptions& options() const { return options_; }
+
+ private:
+  std::shared_ptr<const engine::Model> model_;
+  ManagerOptions options_;
+  std::mutex mu_;
+  std::map<std::string, std::shared_ptr<ServerSession>> sessions_;
+  std::uint64_t next_id_ = 1;
+};
+
+}  // namespace graspd::server
