@@ -12,20 +12,26 @@ void resize_contacts(const Model& model, ContactState& contacts) {
   contacts.pad_jacobian.setZero(3 * m_c, model.finger_dof_count());
 }
 
+void update_object_contact(const ObjectModel& object, const Pose& world_T_object, int k, ContactState& contacts) {
+  const Vec3 x = contacts.pad_point_world_m.col(k);
+  const Vec3 x_object = world_T_object.rotation.transpose() * (x - world_T_object.translation_m);
+  const SurfacePoint s = nearest_surface_point(object.shape, x_object);
+  contacts.object_point_world_m.col(k) = world_T_object * s.point_m;
+  contacts.object_normal_world.col(k) = world_T_object.rotation * s.normal;
+  contacts.distance_m[k] = s.signed_distance_m;
+}
+
+void compute_pad_contact(const Model& model, const KinematicsData& kin, const ObjectModel& object,
+                         const Pose& world_T_object, int k, ContactState& contacts) {
+  contacts.pad_point_world_m.col(k) = pad_point_world(model, kin, k);
+  contacts.pad_normal_world.col(k) = pad_normal_world(model, kin, k);
+  pad_jacobian(model, kin, k, contacts.pad_jacobian, 3 * k);
+  update_object_contact(object, world_T_object, k, contacts);
+}
+
 void compute_contacts(const Model& model, const KinematicsData& kin, const ObjectModel& object,
                       const Pose& world_T_object, ContactState& contacts) {
-  const Mat3 object_R_world = world_T_object.rotation.transpose();
-  for (int k = 0; k < model.pad_count(); ++k) {
-    const Vec3 x = pad_point_world(model, kin, k);
-    const Vec3 x_object = object_R_world * (x - world_T_object.translation_m);
-    const SurfacePoint s = nearest_surface_point(object.shape, x_object);
-    contacts.pad_point_world_m.col(k) = x;
-    contacts.pad_normal_world.col(k) = pad_normal_world(model, kin, k);
-    contacts.object_point_world_m.col(k) = world_T_object * s.point_m;
-    contacts.object_normal_world.col(k) = world_T_object.rotation * s.normal;
-    contacts.distance_m[k] = s.signed_distance_m;
-    pad_jacobian(model, kin, k, contacts.pad_jacobian, 3 * k);
-  }
+  for (int k = 0; k < model.pad_count(); ++k) compute_pad_contact(model, kin, object, world_T_object, k, contacts);
 }
 
 void grasp_matrix_G(const ContactState& contacts, const Vec3& palm_origin_world_m, Eigen::Ref<Eigen::MatrixXd> G) {

@@ -24,6 +24,13 @@ void resize_contacts(const Model& model, ContactState& contacts);
 void compute_contacts(const Model& model, const KinematicsData& kin, const ObjectModel& object,
                       const Pose& world_T_object, ContactState& contacts);
 
+/// Recomputes o_k, n_k and l_k of pad k from its (already set) x_k.
+void update_object_contact(const ObjectModel& object, const Pose& world_T_object, int k, ContactState& contacts);
+
+/// Pad k's x_k, pad normal and Jacobian rows from the kinematics, then its object contact.
+void compute_pad_contact(const Model& model, const KinematicsData& kin, const ObjectModel& object,
+                         const Pose& world_T_object, int k, ContactState& contacts);
+
 /// G = N^T [J H] (m_c x (m_theta + 6)), Eqn (20), for the palm at `palm_origin_world_m`. The six
 /// palm columns take a base-frame twist at the palm origin (v, w). Row k is
 /// [n_k^T J_k, n_k^T, ((x_k - p) x n_k)^T].

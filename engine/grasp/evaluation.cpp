@@ -7,12 +7,30 @@ namespace graspd::engine {
 namespace {
 
 /// Eigenvalues (ascending) of the smaller Gram matrix of M: M^T M when cols <= rows, else M M^T.
+/// Sizes up to 3 use the closed form; larger ones the (preallocated) iterative solver.
 const Eigen::VectorXd& gram_eigenvalues(const Eigen::MatrixXd& M, Eigen::MatrixXd& gram,
-                                        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& solver) {
+                                        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& solver,
+                                        Eigen::VectorXd& values) {
   if (M.cols() <= M.rows()) gram.noalias() = M.transpose() * M;
   else gram.noalias() = M * M.transpose();
-  solver.compute(gram, Eigen::EigenvaluesOnly);
-  return solver.eigenvalues();
+  const Eigen::Index r = gram.rows();
+  if (r == 1) {
+    values[0] = gram(0, 0);
+  } else if (r == 2) {
+    const double mean = 0.5 * (gram(0, 0) + gram(1, 1));
+    const double half_diff = 0.5 * (gram(0, 0) - gram(1, 1));
+    const double radius = std::sqrt(half_diff * half_diff + gram(0, 1) * gram(0, 1));
+    values[0] = mean - radius;
+    values[1] = mean + radius;
+  } else if (r == 3) {
+    Eigen::SelfAdjointEigenSolver<Mat3> direct;
+    direct.computeDirect(Mat3(gram), Eigen::EigenvaluesOnly);
+    values = direct.eigenvalues();
+  } else {
+    solver.compute(gram, Eigen::EigenvaluesOnly);
+    values = solver.eigenvalues();
+  }
+  return values;
 }
 
 /// Infimum of a u + b/(u + delta) over u >= 0, the floor of one velocity/force-type pair.
@@ -62,6 +80,8 @@ void resize_evaluation(const Model& model, EvaluationWorkspace& ws) {
   const int rw = std::min(6, m_c), rk = std::min(m_theta, m_c);
   ws.gram_W.setZero(rw, rw);
   ws.gram_K.setZero(rk, rk);
+  ws.lambda_W.setZero(rw);
+  ws.lambda_K.setZero(rk);
   ws.eig_W = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(rw);
   ws.eig_K = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(rk);
 }
@@ -88,8 +108,8 @@ Evaluation evaluate(const Model& model, const Params& params, const ContactState
   const double m_c = static_cast<double>(contacts.distance_m.size());
   const double delta = params.eval_delta;
   grasp_maps(contacts, world_T_object.translation_m, object.rho_m, params.finger_length_scale_m, ws);
-  const MapMeasures w = measures(gram_eigenvalues(ws.W, ws.gram_W, ws.eig_W), m_c, delta);
-  const MapMeasures k = measures(gram_eigenvalues(ws.K, ws.gram_K, ws.eig_K), m_c, delta);
+  const MapMeasures w = measures(gram_eigenvalues(ws.W, ws.gram_W, ws.eig_W, ws.lambda_W), m_c, delta);
+  const MapMeasures k = measures(gram_eigenvalues(ws.K, ws.gram_K, ws.eig_K, ws.lambda_K), m_c, delta);
 
   Evaluation e;
   double* c = e.components;

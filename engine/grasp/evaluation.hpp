@@ -31,6 +31,7 @@ struct EvaluationWorkspace {
   Eigen::MatrixXd K;       ///< m_theta x m_c, normal forces -> joint torques / L
   Eigen::MatrixXd gram_W;  ///< the smaller Gram matrix of W
   Eigen::MatrixXd gram_K;
+  Eigen::VectorXd lambda_W, lambda_K;  ///< eigenvalues of the Gram matrices, ascending
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_W;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_K;
 };

@@ -34,6 +34,23 @@ void resize_planner(const Model& model, PlannerData& data) {
   data.tmp_mc.setZero(m_c);
   data.tmp_mc2.setZero(m_c);
   data.probe_theta.setZero(model.finger_dof_count());
+  resize_contacts(model, data.base_contacts);
+  // Which joints and pads each finger joint moves (its subtree).
+  const RobotModel& robot = model.robot;
+  data.joints_below_theta.assign(static_cast<size_t>(model.finger_dof_count()), {});
+  data.pads_below_theta.assign(static_cast<size_t>(model.finger_dof_count()), {});
+  for (int c = 0; c < model.finger_dof_count(); ++c) {
+    std::vector<bool> moved(robot.links.size(), false);
+    const int joint_c = robot.dof_joints[model.hand.finger_dofs[c]];
+    for (int j : model.hand.subtree_joints) {
+      if (j == joint_c || moved[robot.joints[j].parent_link]) {
+        moved[robot.joints[j].child_link] = true;
+        data.joints_below_theta[c].push_back(j);
+      }
+    }
+    for (int k = 0; k < model.pad_count(); ++k)
+      if (moved[model.hand.pads[k].link]) data.pads_below_theta[c].push_back(k);
+  }
   data.pending_object_twist.setZero();
 }
 
@@ -48,27 +65,52 @@ Evaluation evaluate_configuration(const Model& model, const Params& params, cons
 void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
                     const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
   const Eigen::Index m_theta = q.theta_rad.size();
+  const int m_c = model.pad_count();
   const double h = params.gradient_step;
-  auto eps_at = [&](const Pose& palm, const Eigen::VectorXd& theta) {
-    hand_forward_kinematics(model, palm, theta, data.probe_kin);
-    compute_contacts(model, data.probe_kin, object, world_T_object, data.probe_contacts);
+  auto eps_of_probe = [&](const Eigen::VectorXd& theta) {
     return evaluate(model, params, data.probe_contacts, object, world_T_object, theta, data.eval_ws).grasp;
   };
+  // The starting point of every probe.
+  hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, data.probe_kin);
+  compute_contacts(model, data.probe_kin, object, world_T_object, data.base_contacts);
+
+  // Finger joints: only the links and pads below the joint move.
   data.probe_theta = q.theta_rad;
   for (Eigen::Index i = 0; i < m_theta; ++i) {
-    data.probe_theta[i] = q.theta_rad[i] + h;
-    const double plus = eps_at(q.world_T_palm, data.probe_theta);
-    data.probe_theta[i] = q.theta_rad[i] - h;
-    const double minus = eps_at(q.world_T_palm, data.probe_theta);
+    const auto& joints = data.joints_below_theta[static_cast<size_t>(i)];
+    const auto& pads = data.pads_below_theta[static_cast<size_t>(i)];
+    double eps[2];
+    for (int side = 0; side < 2; ++side) {
+      data.probe_theta[i] = q.theta_rad[i] + (side == 0 ? h : -h);
+      hand_forward_kinematics_partial(model, data.probe_theta, joints, data.probe_kin);
+      data.probe_contacts = data.base_contacts;
+      for (int k : pads) compute_pad_contact(model, data.probe_kin, object, world_T_object, k, data.probe_contacts);
+      eps[side] = eps_of_probe(data.probe_theta);
+    }
     data.probe_theta[i] = q.theta_rad[i];
-    data.gradient[i] = (plus - minus) / (2.0 * h);
+    hand_forward_kinematics_partial(model, data.probe_theta, joints, data.probe_kin);
+    data.gradient[i] = (eps[0] - eps[1]) / (2.0 * h);
   }
+  // Palm: the whole hand moves rigidly, so the pads are moved instead of recomputing the FK.
+  const Vec3 palm = q.world_T_palm.translation_m;
   for (int i = 0; i < 6; ++i) {
-    Vec6 dq = Vec6::Zero();
-    dq[i] = h;
-    const double plus = eps_at(displace(q.world_T_palm, palm_twist_from_q(dq, params.length_scale_m)), q.theta_rad);
-    const double minus = eps_at(displace(q.world_T_palm, palm_twist_from_q(-dq, params.length_scale_m)), q.theta_rad);
-    data.gradient[m_theta + i] = (plus - minus) / (2.0 * h);
+    double eps[2];
+    for (int side = 0; side < 2; ++side) {
+      Vec6 dq = Vec6::Zero();
+      dq[i] = side == 0 ? h : -h;
+      const Vec6 twist = palm_twist_from_q(dq, params.length_scale_m);
+      const Mat3 R = so3_exp(twist.tail<3>());
+      data.probe_contacts = data.base_contacts;
+      for (int k = 0; k < m_c; ++k) {
+        data.probe_contacts.pad_point_world_m.col(k) =
+            R * (data.base_contacts.pad_point_world_m.col(k) - palm) + palm + twist.head<3>();
+        data.probe_contacts.pad_normal_world.col(k) = R * data.base_contacts.pad_normal_world.col(k);
+        data.probe_contacts.pad_jacobian.middleRows<3>(3 * k).noalias() = R * data.base_contacts.pad_jacobian.middleRows<3>(3 * k);
+        update_object_contact(object, world_T_object, k, data.probe_contacts);
+      }
+      eps[side] = eps_of_probe(q.theta_rad);
+    }
+    data.gradient[m_theta + i] = (eps[0] - eps[1]) / (2.0 * h);
   }
   data.gradient_evaluations = static_cast<int>(2 * (m_theta + 6));
 }

@@ -24,6 +24,9 @@ struct PlannerData {
   KinematicsData probe_kin;  ///< for gradient probes
   ContactState contacts;
   ContactState probe_contacts;
+  ContactState base_contacts;  ///< contacts at q, the starting point of every probe
+  std::vector<std::vector<int>> joints_below_theta;  ///< per theta column: the joints it moves
+  std::vector<std::vector<int>> pads_below_theta;    ///< per theta column: the pads it moves
   EvaluationWorkspace eval_ws;
   Evaluation evaluation;     ///< at the current q (before the step)
   Eigen::MatrixXd G;         ///< m_c x (m_theta + 6), dimensionless columns

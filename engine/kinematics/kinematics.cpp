@@ -47,6 +47,16 @@ void hand_forward_kinematics(const Model& model, const Pose& world_T_palm, const
   }
 }
 
+void hand_forward_kinematics_partial(const Model& model, const Eigen::VectorXd& theta_rad,
+                                     const std::vector<int>& joints, KinematicsData& data) {
+  const HandModel& hand = model.hand;
+  for (int j : joints) {
+    const JointModel& joint = model.robot.joints[j];
+    const double q = joint.dof >= 0 ? theta_rad[hand.finger_index_of_dof(joint.dof)] : 0.0;
+    place_child(joint, q, data.world_T_link[joint.parent_link], data, j);
+  }
+}
+
 Vec3 pad_point_world(const Model& model, const KinematicsData& data, int pad) {
   const PadModel& p = model.hand.pads[pad];
   return data.world_T_link[p.link] * p.position_link_m;

@@ -27,6 +27,11 @@ void forward_kinematics(const RobotModel& robot, const Pose& world_T_root, const
 void hand_forward_kinematics(const Model& model, const Pose& world_T_palm, const Eigen::VectorXd& theta_rad,
                              KinematicsData& data);
 
+/// Re-places only `joints` (a parents-first subset of the palm subtree, e.g. one finger below a
+/// changed joint) for finger joints `theta_rad`; the other links keep their poses.
+void hand_forward_kinematics_partial(const Model& model, const Eigen::VectorXd& theta_rad,
+                                     const std::vector<int>& joints, KinematicsData& data);
+
 /// World position of pad k's virtual contact point x_k and its pad normal.
 Vec3 pad_point_world(const Model& model, const KinematicsData& data, int pad);
 Vec3 pad_normal_world(const Model& model, const KinematicsData& data, int pad);

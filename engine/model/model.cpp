@@ -147,6 +147,7 @@ int RobotModel::joint_index(const std::string& n) const {
 }
 
 int HandModel::finger_index_of_dof(int robot_dof) const {
+  if (robot_dof >= 0 && robot_dof < static_cast<int>(theta_index.size())) return theta_index[robot_dof];
   for (size_t i = 0; i < finger_dofs.size(); ++i)
     if (finger_dofs[i] == robot_dof) return static_cast<int>(i);
   return -1;
@@ -369,6 +370,8 @@ HandModel load_hand(const json& j, const RobotModel& robot, const std::string& f
     }
   }
   if (hand.finger_dofs.empty()) fail(file, "the hand has no movable finger joints below '" + palm + "'");
+  hand.theta_index.assign(static_cast<size_t>(robot.dof_count()), -1);
+  for (size_t i = 0; i < hand.finger_dofs.size(); ++i) hand.theta_index[hand.finger_dofs[i]] = static_cast<int>(i);
 
   // Pads.
   if (!j.contains("pads") || !j["pads"].is_array()) fail(file, "missing \"pads\" array");

@@ -90,6 +90,7 @@ struct HandModel {
   std::vector<double> home_arm_rad;           ///< start posture, one per arm dof
   std::vector<int> subtree_joints;  ///< joints below the palm, parents first (for hand FK)
   std::vector<int> arm_joints;      ///< joints from the root to the palm, root first
+  std::vector<int> theta_index;     ///< per robot dof: its position in finger_dofs, or -1
   int finger_index_of_dof(int robot_dof) const;  ///< position in finger_dofs, or -1
 };
 

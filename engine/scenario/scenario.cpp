@@ -105,8 +105,10 @@ ConvergenceReport convergence_report(const SessionData& data, double threshold) 
         r.eps_contact_before = rec.at(row, c_col);
         r.eps_grasp_before = rec.at(row, g_col);
       } else if (t < to_s) {
+        const bool first = r.eps_grasp_peak == 0.0 && r.eps_grasp_low == 0.0;
         r.eps_contact_peak = std::max(r.eps_contact_peak, rec.at(row, c_col));
-        r.eps_grasp_peak = std::max(r.eps_grasp_peak, rec.at(row, g_col));
+        r.eps_grasp_peak = first ? rec.at(row, g_col) : std::max(r.eps_grasp_peak, rec.at(row, g_col));
+        r.eps_grasp_low = first ? rec.at(row, g_col) : std::min(r.eps_grasp_low, rec.at(row, g_col));
       }
     }
     const double settled = settle_time(e.t_s, to_s, false);
@@ -150,6 +152,7 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
                           {"eps_contact_peak", r.eps_contact_peak},
                           {"eps_grasp_before", r.eps_grasp_before},
                           {"eps_grasp_peak", r.eps_grasp_peak},
+                          {"eps_grasp_low", r.eps_grasp_low},
                           {"recovery_s", r.recovery_s < 0 ? json(nullptr) : json(r.recovery_s)}});
     success = success && r.recovery_s >= 0 && r.recovery_s <= 0.5;
   }

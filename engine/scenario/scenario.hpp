@@ -35,7 +35,7 @@ struct ConvergenceReport {
   struct Recovery {
     Event event;
     double eps_contact_before = 0, eps_grasp_before = 0;
-    double eps_contact_peak = 0, eps_grasp_peak = 0;
+    double eps_contact_peak = 0, eps_grasp_peak = 0, eps_grasp_low = 0;  ///< extremes until the next event
     double recovery_s = -1;  ///< from the event until eps_contact stays below threshold, -1: never
   };
   std::vector<Recovery> recoveries;  ///< one per ObjectJump / BeliefShift event

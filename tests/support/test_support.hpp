@@ -1,6 +1,7 @@
 // Shared helpers of the engine tests: paths of the assets and test data, tiny object factories.
 #pragma once
 
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -10,7 +11,11 @@ namespace graspd::test {
 
 inline std::string source_path(const std::string& relative) { return std::string(GRASPD_SOURCE_DIR) + "/" + relative; }
 inline std::string data_path(const std::string& relative) { return std::string(GRASPD_TEST_DATA_DIR) + "/" + relative; }
-inline std::string default_config() { return source_path("assets/config/default.json"); }
+/// The scene the tests use: the project's default, or GRASPD_TEST_CONFIG when set.
+inline std::string default_config() {
+  if (const char* env = std::getenv("GRASPD_TEST_CONFIG"); env != nullptr && *env != '\0') return env;
+  return source_path("assets/config/default.json");
+}
 
 /// An object of the given shape with mass properties filled in.
 inline engine::ObjectModel make_object(const std::string& name, engine::Shape shape, double mass_kg = 0.1) {

@@ -95,7 +95,7 @@ TEST(Drag, CriticallyDampedAndClamped) {
   Vec3 x(0, 0, 0), v(0, 0, 0);
   const Vec3 target(0.02, 0, 0);
   double max_x = 0;
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < 5000; ++i) {  // 0.5 s: ten time constants of omega = 20 rad/s
     v += drag_force(p, mass, x, v, target) / mass * 1e-4;
     x += v * 1e-4;
     max_x = std::max(max_x, x.x());

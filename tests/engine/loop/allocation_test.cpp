@@ -1,0 +1,52 @@
+// The 1 kHz loop allocates nothing after warm-up: count every operator new over 1000 ticks.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "engine/scenario/scenario.hpp"
+#include "support/test_support.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace graspd::engine {
+namespace {
+
+long allocations_over(const Model& model, SessionData& session, int ticks) {
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < ticks; ++i) step_session(model, session);
+  g_counting = false;
+  return g_allocations.load();
+}
+
+TEST(Allocation, HeadlessTicksAllocateNothingAfterWarmUp) {
+  auto model = load_model(test::default_config());
+  for (const char* object : {"sphere", "box", "ellipsoid"}) {
+    const SessionSetup setup = make_setup(*model, "fig12", model->defaults, model->object_index(object), 1, 6.0);
+    auto session = make_session(*model, setup);
+    for (int i = 0; i < 100; ++i) step_session(*model, *session);  // warm-up
+    EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << object;
+    // Through the object jump at 2 s as well.
+    for (int i = 0; i < 700; ++i) step_session(*model, *session);
+    EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << object << " around the jump";
+  }
+}
+
+}  // namespace
+}  // namespace graspd::engine
