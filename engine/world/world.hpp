@@ -10,16 +10,9 @@
 #include "engine/math/se3.hpp"
 #include "engine/model/model.hpp"
 #include "engine/model/params.hpp"
+#include "engine/sensors/pad_contact.hpp"  // PadContactReading, shared with the tactile model
 
 namespace graspd::engine {
-
-/// What a tactile pad felt during the last step.
-struct PadContactReading {
-  bool in_contact = false;
-  double normal_force_N = 0.0;        ///< sum of the contact forces along their normals
-  Vec3 point_world_m = Vec3::Zero();  ///< force-weighted mean of the contact points
-  Vec3 normal_world = Vec3::Zero();   ///< unit, from the object into the pad (zero when not in contact)
-};
 
 /// The state of the world after a step (or a reset).
 struct WorldState {
