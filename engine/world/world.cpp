@@ -231,6 +231,7 @@ struct World::Impl {
   Vec3 pending_impulse_N_s = Vec3::Zero();
   Vec3 pending_angular_impulse_N_m_s = Vec3::Zero();
 
+  unsigned long solver_seed = 0;       ///< this world's state of ODE's random sequence
   dSurfaceParameters surface{};
   int max_contacts_per_pair = 4;
 
@@ -527,6 +528,7 @@ struct World::Impl {
       dof.offset_rad = dof.type == JointType::Revolute ? kTwoPi * std::round((q[d] - dof.last_raw_rad) / kTwoPi) : 0.0;
     }
     torque_command.setZero();
+    solver_seed = 0;
     pending_impulse_N_s.setZero();
     pending_angular_impulse_N_m_s.setZero();
     contact_count = 0;
@@ -679,7 +681,13 @@ struct World::Impl {
     hand_contact_count = 0;
     object_on_table = false;
     dSpaceCollide(space, this, &Impl::near_callback);
+    // dWorldQuickStep shuffles its constraint rows with ODE's one process-wide random seed: each
+    // World keeps its own sequence, so a world stepped alone repeats itself exactly. (Worlds
+    // stepped at the same time on other threads interleave their draws: race-free, since ODE
+    // updates the seed atomically, but then not bit-reproducible.)
+    dRandSetSeed(solver_seed);
     dWorldQuickStep(world, dt_s);
+    solver_seed = dRandGetSeed();
     read_pads();
     dJointGroupEmpty(contact_group);
 

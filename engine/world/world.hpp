@@ -41,7 +41,8 @@ struct BodyMassProperties {
 /// limits, the root is kinematic (fixed in the world at Model::world_T_robot_base). The object
 /// is one free body; the table a static box. Contacts: object-table, object-hand, hand-table,
 /// arm-table (none between robot links). Not thread-safe: step it from one thread at a time
-/// (any thread; ODE's per-thread data is set up at the first step on a new thread).
+/// (any thread; ODE's per-thread data is set up at the first step on a new thread). Stepped
+/// alone it is deterministic; worlds stepped concurrently share ODE's random seed (see step).
 class World {
  public:
   /// Contacts per step are capped at this many (the arrays are fixed).
@@ -54,7 +55,8 @@ class World {
   World& operator=(const World&) = delete;
 
   /// Places the robot at `joint_position_rad` (every dof, clamped into the joint limits) and the
-  /// object at `world_T_object`; every velocity, force, pending impulse and torque is zeroed.
+  /// object at `world_T_object`; every velocity, force, pending impulse and torque is zeroed, and
+  /// the solver's random sequence restarts (the same commands then give the same trajectory).
   void reset(const Eigen::VectorXd& joint_position_rad, const Pose& world_T_object);
   /// Torque (N m, or N for prismatic joints) per dof, held until changed; clamped to the URDF
   /// effort limits (a limit <= 0 means unlimited), non-finite values become 0.

@@ -732,6 +732,36 @@ TEST(World, StepsFromAnotherThread) {
   EXPECT_TRUE(world.finite());
 }
 
+// ODE's solver draws from one process-wide random seed; each World keeps its own sequence, so
+// identical runs (in two worlds one after the other, or after a reset) match bit for bit.
+TEST(World, IdenticalRunsGiveIdenticalResults) {
+  auto model = test::scene_model();
+  const Eigen::VectorXd q = test::palm_down_joints(*model);
+  auto run = [&](World& world) {
+    world.reset(q, model->world_T_object_start);
+    WorldState state;
+    resize_world_state(*model, state);
+    Eigen::VectorXd tau(q.size());
+    for (int n = 0; n < 300; ++n) {
+      world.read(state);
+      test::pd_torques(*model, state, q, tau);
+      world.set_joint_torques(tau);
+      world.step(0.001);
+    }
+    world.read(state);
+    Eigen::VectorXd out(q.size() + 6);
+    out << state.joint_position_rad, state.world_T_object.translation_m, state.object_twist.tail<3>();
+    return out;
+  };
+  World first(model, 0, model->defaults);
+  World second(model, 0, model->defaults);
+  const Eigen::VectorXd a = run(first);
+  const Eigen::VectorXd b = run(second);
+  const Eigen::VectorXd c = run(first);
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0) << "two worlds";
+  EXPECT_EQ((a - c).cwiseAbs().maxCoeff(), 0.0) << "one world, reset";
+}
+
 TEST(World, ResizedStateHasOneEntryPerDofAndPad) {
   auto model = test::scene_model();
   WorldState state;
