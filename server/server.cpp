@@ -348,6 +348,8 @@ int serve(ServeOptions o) {
   auto model = engine::load_model(o.scene_config.empty() ? engine::default_config_path() : o.scene_config);
   for (const auto& w : model->warnings) std::cerr << "warning: " << w << '\n';
 
+  // The context outlives the io_context: handlers destroyed with the io_context still use it.
+  auto ctx = std::make_unique<ServerContext>(c, model);
   net::io_context ioc(c.io_threads);
   beast::error_code ec;
   const auto address = net::ip::make_address(c.host == "localhost" ? "127.0.0.1" : c.host, ec);
@@ -356,7 +358,6 @@ int serve(ServeOptions o) {
     return 2;
   }
   std::shared_ptr<Listener> listener;
-  auto ctx = std::make_unique<ServerContext>(c, model);
   try {
     listener = std::make_shared<Listener>(ioc, tcp::endpoint(address, c.port), *ctx);
   } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 
 #include <boost/asio/post.hpp>
 #include <cmath>
+#include <cstdio>
 
 namespace graspd::server {
 
@@ -46,7 +47,9 @@ void WsSession::on_accept(beast::error_code ec) {
     return;
   }
   session_->pump();
-  json hello = {{"op", "hello"},
+  json hello;
+  try {
+  hello = {{"op", "hello"},
                 {"protocol", "graspd.v1"},
                 {"session", session_->summary()},
                 {"role", control_ ? "control" : "watch"},
@@ -57,6 +60,10 @@ void WsSession::on_accept(beast::error_code ec) {
                 {"max_message_bytes", ctx_.config.max_message_bytes},
                 {"history", session_->history(10.0, 20)},
                 {"recent_events", session_->recent_events(100)}};
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hello failed: %s\n", e.what());
+    return fail("internal error");
+  }
   enqueue_reliable(std::make_shared<const std::string>(hello.dump()));
   do_read();
 }

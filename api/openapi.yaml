@@ -1,0 +1,315 @@
+openapi: 3.1.0
+info:
+  title: graspd REST API
+  version: 0.1.0
+  description: |
+    Live grasp sessions (Namiki & Ishikawa 1996 sensor-feedback grasping at 1 kHz). Every error is
+    `{"error": {"code", "message"}}`. With a token configured (`--token` or GRASPD_TOKEN), POST and
+    DELETE need `Authorization: Bearer <token>`; GETs are read-only and open. Mutating requests that
+    carry an Origin header must come from an allowed origin. Bodies are limited to 65536 bytes.
+    Commands are the same JSON as on the WebSocket (see asyncapi.yaml).
+servers:
+  - url: http://127.0.0.1:8080/api/v1
+paths:
+  /health:
+    get:
+      operationId: health
+      responses:
+        '200': {description: The server is up., content: {application/json: {schema: {$ref: '#/components/schemas/Health'}}}}
+  /scenarios:
+    get:
+      operationId: listScenarios
+      responses:
+        '200': {description: The scenarios., content: {application/json: {schema: {$ref: '#/components/schemas/ScenarioList'}}}}
+  /params:
+    get:
+      operationId: listParams
+      responses:
+        '200': {description: Every parameter with its default, unit and range., content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
+  /sessions:
+    get:
+      operationId: listSessions
+      responses:
+        '200': {description: The sessions., content: {application/json: {schema: {$ref: '#/components/schemas/SessionList'}}}}
+    post:
+      operationId: createSession
+      security: [{bearer: []}, {}]
+      requestBody:
+        content: {application/json: {schema: {$ref: '#/components/schemas/CreateSession'}}}
+      responses:
+        '201': {description: Created and running., content: {application/json: {schema: {$ref: '#/components/schemas/SessionCreated'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Error'}
+        '403': {$ref: '#/components/responses/Error'}
+        '413': {$ref: '#/components/responses/Error'}
+        '503': {description: 'Refused by admission control (code capacity): the message says why.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+  /sessions/{id}:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    get:
+      operationId: inspectSession
+      responses:
+        '200': {description: A full state snapshot., content: {application/json: {schema: {$ref: '#/components/schemas/SessionDetail'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+    delete:
+      operationId: deleteSession
+      security: [{bearer: []}, {}]
+      responses:
+        '200': {description: Deleted; its WebSocket clients are closed., content: {application/json: {schema: {$ref: '#/components/schemas/Deleted'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+  /sessions/{id}/commands:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    post:
+      operationId: sendCommand
+      security: [{bearer: []}, {}]
+      requestBody:
+        description: One command, the same JSON as on the WebSocket (asyncapi.yaml, components.schemas.Command).
+        content: {application/json: {schema: {type: object, required: [op], properties: {op: {type: string}}}}}
+      responses:
+        '202': {description: Accepted into the session's mailbox., content: {application/json: {schema: {$ref: '#/components/schemas/Ack'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '503': {description: 'The mailbox is full (code busy).', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+  /sessions/{id}/telemetry:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+      - {name: format, in: query, schema: {type: string, enum: [csv, json], default: csv}}
+      - {name: from, in: query, description: first time (s), schema: {type: number}}
+      - {name: to, in: query, description: last time (s), schema: {type: number}}
+    get:
+      operationId: exportTelemetry
+      description: The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`.
+      responses:
+        '200':
+          description: The rows.
+          content:
+            text/csv: {schema: {type: string}}
+            application/json: {schema: {$ref: '#/components/schemas/TelemetryExport'}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+components:
+  securitySchemes:
+    bearer: {type: http, scheme: bearer}
+  parameters:
+    SessionId: {name: id, in: path, required: true, schema: {type: string, pattern: '^s[0-9]{1,12}$'}}
+  responses:
+    Error:
+      description: An error.
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+  schemas:
+    Num: {type: [number, 'null'], description: a number; null where the value is not finite}
+    Vec3: {type: array, items: {$ref: '#/components/schemas/Num'}, minItems: 3, maxItems: 3}
+    Pose:
+      type: object
+      additionalProperties: false
+      required: [p, q]
+      properties:
+        p: {$ref: '#/components/schemas/Vec3', description: position (m)}
+        q: {type: array, items: {$ref: '#/components/schemas/Num'}, minItems: 4, maxItems: 4, description: 'unit quaternion w, x, y, z'}
+    Error:
+      type: object
+      required: [error]
+      properties:
+        error:
+          type: object
+          additionalProperties: false
+          required: [code, message]
+          properties:
+            code:
+              type: string
+              enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
+                     unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
+                     forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal]
+            message: {type: string, minLength: 1}
+        id: {type: [string, integer]}
+        op: {const: error}
+    Health:
+      type: object
+      additionalProperties: false
+      required: [status, version, sessions, max_sessions, connections, uptime_s]
+      properties:
+        status: {const: ok}
+        version: {type: string}
+        sessions: {type: integer, minimum: 0}
+        max_sessions: {type: integer, minimum: 0}
+        connections: {type: integer, minimum: 0}
+        uptime_s: {type: number, minimum: 0}
+    ScenarioList:
+      type: object
+      additionalProperties: false
+      required: [scenarios]
+      properties:
+        scenarios:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, description]
+            properties: {name: {type: string}, description: {type: string}}
+    ParamSpec:
+      type: object
+      additionalProperties: false
+      required: [key, unit, min, max, help]
+      properties:
+        key: {type: string}
+        default: {type: number}
+        value: {type: number}
+        unit: {type: string}
+        min: {$ref: '#/components/schemas/Num', description: 'lower bound; null: unbounded'}
+        max: {$ref: '#/components/schemas/Num', description: 'upper bound; null: unbounded'}
+        help: {type: string}
+    ParamList:
+      type: object
+      additionalProperties: false
+      required: [params]
+      properties:
+        params: {type: array, items: {$ref: '#/components/schemas/ParamSpec'}}
+    CreateSession:
+      type: object
+      additionalProperties: false
+      properties:
+        scenario: {type: string, default: fig12}
+        object: {type: string, description: an object of the scene (default its default object)}
+        params: {type: object, additionalProperties: {type: number}}
+    SessionSummary:
+      type: object
+      required: [id, scenario, object, t_s, tick, paused, time_scale, clients, age_s, idle_s]
+      properties:
+        id: {type: string, pattern: '^s[0-9]+$'}
+        scenario: {type: string}
+        object: {type: string}
+        t_s: {type: number}
+        tick: {type: integer}
+        paused: {type: boolean}
+        time_scale: {type: number, minimum: 0.01, maximum: 1}
+        clients: {type: integer, minimum: 0}
+        age_s: {type: number}
+        idle_s: {type: number}
+    SessionCreated:
+      allOf:
+        - {$ref: '#/components/schemas/SessionSummary'}
+        - {type: object, required: [ws_url], properties: {ws_url: {type: string}}}
+    SessionList:
+      type: object
+      additionalProperties: false
+      required: [sessions]
+      properties:
+        sessions: {type: array, items: {$ref: '#/components/schemas/SessionSummary'}}
+    Eps:
+      type: object
+      required: [grasp, contact, contact_true, eps_velocity_1, eps_velocity_2, eps_force_1, eps_force_2, eps_passive_1,
+                 eps_passive_2, eps_active_1, eps_active_2, joint_limit_barrier, self_collision_barrier, pad_alignment]
+      additionalProperties: {$ref: '#/components/schemas/Num'}
+    TelemetryFields:
+      type: object
+      description: One tick of a session (the WebSocket telemetry frame without op and seq).
+      required: [t_s, tick, wall_ns, paused, time_scale, eps, approach_active, contact_distance_m, contact_distance_true_m,
+                 theta_rad, palm, object, object_estimate, grasp_target, links, pads, drag, disturbance]
+      properties:
+        t_s: {type: number, description: session time (s)}
+        tick: {type: integer}
+        wall_ns: {type: integer, description: steady clock when the loop filled the snapshot (ns)}
+        paused: {type: boolean}
+        time_scale: {type: number}
+        eps: {$ref: '#/components/schemas/Eps'}
+        approach_active: {type: boolean}
+        contact_distance_m: {type: array, items: {$ref: '#/components/schemas/Num'}, description: l_k per pad (m)}
+        contact_distance_true_m: {type: array, items: {$ref: '#/components/schemas/Num'}}
+        theta_rad: {type: array, items: {$ref: '#/components/schemas/Num'}, description: finger joints}
+        palm: {$ref: '#/components/schemas/Pose'}
+        object: {$ref: '#/components/schemas/Pose'}
+        object_estimate: {$ref: '#/components/schemas/Pose'}
+        grasp_target: {$ref: '#/components/schemas/Pose'}
+        links: {type: array, items: {$ref: '#/components/schemas/Pose'}, description: world pose of every robot link}
+        pads:
+          type: object
+          required: [touching, force_N, provided]
+          properties:
+            touching: {type: array, items: {type: number, enum: [0, 1]}}
+            force_N: {type: array, items: {$ref: '#/components/schemas/Num'}}
+            provided: {type: boolean, description: false while the physics driver does not provide contacts (zeros)}
+        drag:
+          type: object
+          required: [active, target_world_m, force_N]
+          properties:
+            active: {type: boolean}
+            target_world_m: {$ref: '#/components/schemas/Vec3'}
+            force_N: {$ref: '#/components/schemas/Vec3'}
+        disturbance:
+          type: object
+          required: [force_N, count]
+          properties:
+            force_N: {$ref: '#/components/schemas/Vec3'}
+            count: {type: integer, minimum: 0}
+    TimingFields:
+      type: object
+      required: [stages_last_s, loop, events_dropped]
+      properties:
+        stages_last_s: {type: object, additionalProperties: {$ref: '#/components/schemas/Num'}}
+        loop:
+          type: object
+          required: [ticks, missed_ticks, max_consecutive_missed, lateness_p50_s, lateness_p99_s, lateness_max_s, tick_cost_mean_s]
+          properties:
+            ticks: {type: integer}
+            missed_ticks: {type: integer}
+            max_consecutive_missed: {type: integer}
+            lateness_p50_s: {type: number}
+            lateness_p99_s: {type: number}
+            lateness_max_s: {type: number}
+            tick_cost_mean_s: {type: number}
+        events_dropped: {type: integer}
+    Event:
+      type: object
+      required: [seq, t_s, type, values]
+      properties:
+        seq: {type: integer, minimum: 1}
+        t_s: {type: number}
+        type: {type: string}
+        values: {type: array, items: {$ref: '#/components/schemas/Num'}, minItems: 6, maxItems: 6}
+        op: {const: event}
+    SessionDetail:
+      allOf:
+        - {$ref: '#/components/schemas/SessionSummary'}
+        - type: object
+          required: [snapshot, params, columns, recording, publish_latency_us, rows_dropped, events_dropped, recent_events]
+          properties:
+            snapshot:
+              allOf:
+                - {$ref: '#/components/schemas/TelemetryFields'}
+                - {type: object, required: [timing], properties: {timing: {$ref: '#/components/schemas/TimingFields'}}}
+            params: {type: object, additionalProperties: {type: number}}
+            columns: {type: array, items: {type: string}}
+            recording:
+              type: object
+              required: [rows, capacity_rows, total_rows]
+              properties: {rows: {type: integer}, capacity_rows: {type: integer}, total_rows: {type: integer}}
+            publish_latency_us:
+              type: object
+              required: [count, p50, p99]
+              properties: {count: {type: integer}, p50: {type: number}, p99: {type: number}}
+            rows_dropped: {type: integer}
+            events_dropped: {type: integer}
+            recent_events: {type: array, items: {$ref: '#/components/schemas/Event'}}
+    Deleted:
+      type: object
+      additionalProperties: false
+      required: [deleted]
+      properties: {deleted: {type: string}}
+    Ack:
+      type: object
+      additionalProperties: false
+      required: [op, command]
+      properties:
+        op: {const: ack}
+        command: {type: string}
+        id: {type: [string, integer]}
+    TelemetryExport:
+      type: object
+      additionalProperties: false
+      required: [columns, rows]
+      properties:
+        columns: {type: array, items: {type: string}, minItems: 1}
+        rows: {type: array, items: {type: array, items: {$ref: '#/components/schemas/Num'}}}

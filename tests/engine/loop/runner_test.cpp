@@ -1,0 +1,175 @@
+// The session runner: no heap allocation in a tick after warm-up (a replaced global operator new
+// counts), commands reach the session, pacing counts missed ticks, the mailbox and queues hold.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <new>
+#include <thread>
+
+#include "engine/loop/runner.hpp"
+#include "engine/scenario/scenario.hpp"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, std::align_val_t al) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const auto a = static_cast<std::size_t>(al);
+  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t al) { return operator new(size, al); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace graspd::engine {
+namespace {
+
+std::shared_ptr<const Model> test_model() {
+  static auto model = load_model(std::string(GRASPD_SOURCE_DIR) + "/tests/server/data/scene.json");
+  return model;
+}
+
+std::unique_ptr<SessionRunner> make_runner(const std::string& scenario = "fig12") {
+  auto model = test_model();
+  const SessionSetup setup = make_setup(*model, scenario, model->defaults, model->object_index(model->default_object), 1, 60.0);
+  return std::make_unique<SessionRunner>(model, make_session(*model, setup, 64));
+}
+
+void drain(SessionRunner& r) {
+  std::vector<double> row(r.rows().width());
+  while (r.rows().try_pop(row.data())) {
+  }
+  Event e;
+  while (r.events().try_pop(e)) {
+  }
+}
+
+TEST(Runner, NoAllocationPerTickAfterWarmUp) {
+  auto runner = make_runner();
+  Command drag;
+  drag.type = CommandType::DragStart;
+  drag.point_world_m = {0.55, 0.0, 0.73};
+  drag.target_world_m = {0.55, 0.02, 0.73};
+  runner->run_ticks(200);  // warm-up
+  drain(*runner);
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_TRUE(runner->post(drag));
+    runner->run_ticks(100);
+    drain(*runner);
+    Command move;
+    move.type = CommandType::DragMove;
+    move.target_world_m = {0.55, 0.01 * i, 0.73};
+    ASSERT_TRUE(runner->post(move));
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0) << "heap allocations in 1000 ticks (commands, step, snapshot, queues)";
+  EXPECT_EQ(runner->data_for_tests().tick, 1200);
+}
+
+TEST(Runner, CommandsReachTheSession) {
+  auto runner = make_runner();
+  Command pause;
+  pause.type = CommandType::Pause;
+  ASSERT_TRUE(runner->post(pause));
+  runner->run_ticks(10);
+  EXPECT_TRUE(runner->data_for_tests().control.paused);
+  const auto tick = runner->data_for_tests().tick;
+  Command step;
+  step.type = CommandType::Step;
+  step.steps = 5;
+  ASSERT_TRUE(runner->post(step));
+  runner->run_ticks(20);
+  EXPECT_EQ(runner->data_for_tests().tick, tick + 5);
+  Command scale;
+  scale.type = CommandType::TimeScale;
+  scale.time_scale = 0.25;
+  Command resume;
+  resume.type = CommandType::Resume;
+  ASSERT_TRUE(runner->post(scale));
+  ASSERT_TRUE(runner->post(resume));
+  runner->run_ticks(400);
+  EXPECT_NEAR(static_cast<double>(runner->data_for_tests().tick - tick - 5), 100.0, 1.0);
+  ASSERT_TRUE(runner->snapshots().update());
+  EXPECT_FALSE(runner->snapshots().front().paused);
+  EXPECT_DOUBLE_EQ(runner->snapshots().front().time_scale, 0.25);
+}
+
+TEST(Runner, MailboxRefusesWhenFull) {
+  auto runner = make_runner();
+  Command c;
+  c.type = CommandType::DragEnd;
+  std::size_t accepted = 0;
+  while (runner->post(c)) ++accepted;
+  EXPECT_EQ(accepted, 256u);
+  runner->run_ticks(10);  // 64 commands per tick at most
+  EXPECT_TRUE(runner->post(c));
+}
+
+TEST(Runner, PacedLoopRunsNearOneKilohertz) {
+  auto runner = make_runner("hold");
+  runner->start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  runner->stop();
+  const LoopTiming t = runner->timing();
+  EXPECT_GT(t.ticks, 400);
+  EXPECT_LT(t.ticks, 600);
+  EXPECT_LT(t.missed_ticks, t.ticks / 10) << "on a loaded 2-core machine some misses are possible";
+  EXPECT_GE(t.lateness_max_s, t.lateness_p99_s);
+  std::printf("paced: %lld ticks, %lld missed, lateness p50 %.1f us p99 %.1f us max %.1f us, step %.1f us\n",
+              static_cast<long long>(t.ticks), static_cast<long long>(t.missed_ticks), t.lateness_p50_s * 1e6,
+              t.lateness_p99_s * 1e6, t.lateness_max_s * 1e6, t.tick_cost_mean_s * 1e6);
+}
+
+TEST(Commands, ValidationNamesTheField) {
+  auto model = test_model();
+  Command c;
+  c.type = CommandType::TimeScale;
+  c.time_scale = 3;
+  ASSERT_TRUE(validate_command(*model, c).has_value());
+  EXPECT_NE(validate_command(*model, c)->find("scale"), std::string::npos);
+  c.type = CommandType::DragStart;
+  c.point_world_m = {0, std::nan(""), 0};
+  EXPECT_NE(validate_command(*model, c)->find("point_world_m[1]"), std::string::npos);
+  c.type = CommandType::SetParams;
+  c.param_count = 0;
+  ASSERT_TRUE(add_param(c, "planner.nope", 1.0));
+  EXPECT_NE(validate_command(*model, c)->find("planner.nope"), std::string::npos);
+  Command ok;
+  ok.type = CommandType::Step;
+  ok.steps = 10;
+  EXPECT_FALSE(validate_command(*model, ok).has_value());
+}
+
+TEST(Latest, ReaderGetsTheNewestValue) {
+  Latest<int> l(0);
+  EXPECT_FALSE(l.update());
+  l.back() = 1;
+  l.publish();
+  l.back() = 2;
+  l.publish();
+  ASSERT_TRUE(l.update());
+  EXPECT_EQ(l.front(), 2);
+  EXPECT_FALSE(l.update());
+}
+
+}  // namespace
+}  // namespace graspd::engine

@@ -1,0 +1,13 @@
+# Server tests: node (tests/server/*.test.mjs) starts a real `graspd serve` on a free port and
+# drives it with real clients (ws), validating against api/. Install their packages first:
+#   npm ci --prefix tests/server   (scripts/test.sh does it)
+find_program(GRASPD_NODE node)
+if(GRASPD_NODE)
+  add_test(NAME server_node
+           COMMAND ${GRASPD_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/server/)
+  set_tests_properties(server_node PROPERTIES
+    ENVIRONMENT "GRASPD_BIN=$<TARGET_FILE:graspd>;GRASPD_SCENE=${CMAKE_CURRENT_SOURCE_DIR}/server/data/scene.json;GRASPD_FIGURES=${CMAKE_BINARY_DIR}/server_figures.json"
+    TIMEOUT 400 RUN_SERIAL TRUE)
+else()
+  message(WARNING "node not found: the server tests (tests/server) are not registered")
+endif()
