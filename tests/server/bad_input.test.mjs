@@ -7,7 +7,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { startServer, http, connect, Client, rawRequest, parseRaw, sleep, validate, rest, wsSchema } from './helpers.mjs';
 
-let server, web, witness, witnessClient, id;
+let server, web, witness, witnessClient, id, witnessStart;
 const cases = [];
 
 before(async () => {
@@ -22,6 +22,7 @@ before(async () => {
   witness = (await http('POST', `${server.api}/sessions`, { body: {} })).json.id;
   witnessClient = await connect(`${server.ws}/sessions/${witness}/ws`);
   await witnessClient.request({ op: 'subscribe', id: 0, topics: ['telemetry'], rate_hz: 30 });
+  witnessStart = Date.now();
 });
 after(async () => {
   console.log(`bad inputs checked: ${cases.length}`);
@@ -182,7 +183,9 @@ test('after all that, the server is up and the witness session ran undisturbed',
   assert.ok(frames.length > 10);
   assert.ok(frames.every((f) => !f.paused));
   const last = frames[frames.length - 1];
-  assert.ok(last.t_s > 1, `witness clock ${last.t_s}`);
+  const elapsed = (Date.now() - witnessStart) / 1000;
+  assert.ok(last.t_s > 0.7 * elapsed, `witness clock ${last.t_s} s after ${elapsed} s`);
+  assert.ok(frames.length > 0.7 * 30 * elapsed, `witness got ${frames.length} frames in ${elapsed} s at 30 Hz`);
   const detail = await http('GET', `${server.api}/sessions/${witness}`);
   assert.ok(detail.json.recent_events.every((e) => e.type !== 'paused' && e.type !== 'object_moved'));
 });
