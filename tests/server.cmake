@@ -11,3 +11,9 @@ if(GRASPD_NODE)
 else()
   message(WARNING "node not found: the server tests (tests/server) are not registered")
 endif()
+
+# The loop runner (engine/loop/runner.*): its own binary, since it replaces the global operator new.
+add_executable(loop_runner_test ${CMAKE_CURRENT_SOURCE_DIR}/server/runner_test.cpp)
+target_link_libraries(loop_runner_test PRIVATE graspd_engine GTest::gtest_main)
+target_compile_definitions(loop_runner_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(loop_runner_test DISCOVERY_TIMEOUT 60)

@@ -1,5 +1,6 @@
-// The session runner: no heap allocation in a tick after warm-up (a replaced global operator new
-// counts), commands reach the session, pacing counts missed ticks, the mailbox and queues hold.
+// The session runner (engine/loop/runner.hpp), in a binary of its own because it replaces the global
+// operator new: no heap allocation in a tick after warm-up, commands reach the session, pacing
+// counts missed ticks, the mailbox and queues hold.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -52,8 +53,7 @@ std::unique_ptr<SessionRunner> make_runner(const std::string& scenario = "fig12"
   return std::make_unique<SessionRunner>(model, make_session(*model, setup, 64));
 }
 
-void drain(SessionRunner& r) {
-  std::vector<double> row(r.rows().width());
+void drain(SessionRunner& r, std::vector<double>& row) {
   while (r.rows().try_pop(row.data())) {
   }
   Event e;
@@ -67,14 +67,15 @@ TEST(Runner, NoAllocationPerTickAfterWarmUp) {
   drag.type = CommandType::DragStart;
   drag.point_world_m = {0.55, 0.0, 0.73};
   drag.target_world_m = {0.55, 0.02, 0.73};
+  std::vector<double> row(runner->rows().width());
   runner->run_ticks(200);  // warm-up
-  drain(*runner);
+  drain(*runner, row);
   g_allocations = 0;
   g_counting = true;
   for (int i = 0; i < 10; ++i) {
     ASSERT_TRUE(runner->post(drag));
     runner->run_ticks(100);
-    drain(*runner);
+    drain(*runner, row);
     Command move;
     move.type = CommandType::DragMove;
     move.target_world_m = {0.55, 0.01 * i, 0.73};
