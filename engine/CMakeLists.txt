@@ -21,7 +21,7 @@ graspd_engine_part(world DEPS graspd_kinematics PRIVATE_LIBS PkgConfig::ODE)
 graspd_engine_part(grasp DEPS graspd_kinematics)
 graspd_engine_part(control DEPS graspd_kinematics)
 graspd_engine_part(sensors DEPS graspd_grasp)
-graspd_engine_part(loop DEPS graspd_grasp graspd_control)
+graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_sensors graspd_world)
 graspd_engine_part(scenario DEPS graspd_loop)
 # The loop's runner owns a thread; its reset command builds setups with the scenario part (a
 # cycle of two static libraries, which CMake links by repeating them).

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
+#include "engine/loop/runner.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/server.hpp"
 
@@ -17,7 +19,8 @@ using namespace graspd::engine;
 
 struct RunOptions {
   std::string scenario = "fig12";
-  std::string physics = "none";
+  std::string physics = "ode";
+  bool realtime = false;
   double duration_s = 6.0;
   std::string csv_path, summary_path, object, config;
   std::uint64_t seed = 1;
@@ -30,8 +33,8 @@ void ensure_parent(const std::string& path) {
 }
 
 int run(const RunOptions& o) {
-  if (o.physics != "none") {
-    std::cerr << "graspd run: --physics " << o.physics << " is not available in this build (use --physics none)\n";
+  if (o.physics != "none" && o.physics != "ode") {
+    std::cerr << "graspd run: --physics must be 'ode' (the ODE world, default) or 'none' (the hand follows the plan)\n";
     return 2;
   }
   if (!(o.duration_s > 0.0) || o.duration_s > 3600.0) {
@@ -44,16 +47,50 @@ int run(const RunOptions& o) {
   Params params = model->defaults;
   for (const std::string& a : o.assignments) apply_assignment(params, a);
   const SessionSetup setup =
-      make_setup(*model, o.scenario, params, model->object_index(model->default_object), o.seed, o.duration_s);
+      make_setup(*model, o.scenario, params, model->object_index(model->default_object), o.seed, o.duration_s,
+                 o.physics == "ode");
   auto session = make_session(*model, setup);
-  run_to_end(*model, *session);
+  nlohmann::json realtime;
+  std::unique_ptr<SessionRunner> runner;
+  const SessionData* data = session.get();
+  if (o.realtime) {
+    // Paced at 1 kHz on absolute deadlines by the same runner the server uses.
+    const auto ticks = static_cast<std::int64_t>(std::llround(o.duration_s / params.dt_s));
+    runner = std::make_unique<SessionRunner>(model, std::move(session));
+    runner->start();
+    while (runner->timing().ticks < ticks) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    runner->stop();
+    const LoopTiming timing = runner->timing();
+    SessionData& d = runner->data_for_tests();
+    Event e;  // the runner hands the events to its queue: take them back for the summary
+    d.events.clear();
+    while (runner->events().try_pop(e)) d.events.push_back(e);
+    data = &d;
+    const double share = timing.ticks > 0 ? static_cast<double>(timing.missed_ticks) / static_cast<double>(timing.ticks) : 0.0;
+    realtime = {{"ticks", timing.ticks},
+                {"missed_ticks", timing.missed_ticks},
+                {"missed_share", share},
+                {"max_consecutive_missed", timing.max_consecutive_missed},
+                {"lateness_p50_us", timing.lateness_p50_s * 1e6},
+                {"lateness_p99_us", timing.lateness_p99_s * 1e6},
+                {"lateness_max_us", timing.lateness_max_s * 1e6},
+                {"tick_cost_mean_us", timing.tick_cost_mean_s * 1e6}};
+    std::printf("realtime: %lld ticks, %lld missed (%.3f%%), longest run %lld, lateness p50 %.1f us, p99 %.1f us, "
+                "max %.1f us, tick cost %.1f us\n",
+                static_cast<long long>(timing.ticks), static_cast<long long>(timing.missed_ticks), share * 100,
+                static_cast<long long>(timing.max_consecutive_missed), timing.lateness_p50_s * 1e6,
+                timing.lateness_p99_s * 1e6, timing.lateness_max_s * 1e6, timing.tick_cost_mean_s * 1e6);
+  } else {
+    run_to_end(*model, *session);
+  }
 
-  const nlohmann::json summary = run_summary(*model, *session);
+  nlohmann::json summary = run_summary(*model, *data);
+  if (!realtime.is_null()) summary["realtime"] = realtime;
   if (!o.csv_path.empty()) {
     ensure_parent(o.csv_path);
     std::ofstream out(o.csv_path);
     if (!out) throw std::runtime_error(o.csv_path + ": cannot write the CSV");
-    session->recording.write_csv(out);
+    data->recording.write_csv(out);
     std::cout << "csv: " << fs::absolute(o.csv_path).string() << '\n';
   }
   if (!o.summary_path.empty()) {
@@ -82,8 +119,9 @@ int main(int argc, char** argv) {
   RunOptions o;
   auto* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
   run_cmd->add_option("--scenario", o.scenario, "scenario name (graspd scenarios)")->capture_default_str();
-  run_cmd->add_option("--physics", o.physics, "none: the hand follows the plan exactly, the object a script")
+  run_cmd->add_option("--physics", o.physics, "ode: the physical world; none: the hand follows the plan exactly, the object a script")
       ->capture_default_str();
+  run_cmd->add_flag("--realtime", o.realtime, "pace the loop at 1 kHz on absolute deadlines and report missed ticks and lateness");
   run_cmd->add_option("--duration", o.duration_s, "simulated time (s)")->capture_default_str();
   run_cmd->add_option("--csv", o.csv_path, "write the telemetry, one row per 1 ms step");
   run_cmd->add_option("--summary", o.summary_path, "write the summary JSON");

@@ -78,15 +78,17 @@ void gravity_torques(const Model& model, const KinematicsData& kin, const Vec3& 
 }
 
 void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& target_rad,
-                   const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
-                   const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque) {
+                   const Eigen::VectorXd& target_velocity_rad_s, const Eigen::VectorXd& position_rad,
+                   const Eigen::VectorXd& velocity_rad_s, const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque) {
   const RobotModel& robot = model.robot;
   for (int dof = 0; dof < robot.dof_count(); ++dof) {
     const JointModel& joint = robot.joints[robot.dof_joints[dof]];
     const bool finger = model.hand.finger_index_of_dof(dof) >= 0;
-    const double kp = finger ? params.finger_kp_Nm_rad : params.arm_kp_Nm_rad;
-    const double kd = finger ? params.finger_kd_Nms_rad : params.arm_kd_Nms_rad;
-    const double t = kp * (target_rad[dof] - position_rad[dof]) - kd * velocity_rad_s[dof] + feed_forward[dof];
+    const double effort = joint.effort_limit > 0 ? joint.effort_limit : 1.0;
+    const double kp = effort * (finger ? params.finger_kp_per_effort : params.arm_kp_per_effort);
+    const double kd = effort * (finger ? params.finger_kd_per_effort : params.arm_kd_per_effort);
+    const double t = kp * (target_rad[dof] - position_rad[dof]) +
+                     kd * (target_velocity_rad_s[dof] - velocity_rad_s[dof]) + feed_forward[dof];
     const double limit = joint.effort_limit > 0 ? joint.effort_limit : 1e9;
     torque[dof] = std::clamp(t, -limit, limit);
   }

@@ -33,10 +33,11 @@ double arm_ik_step(const Model& model, const Params& params, const Pose& world_T
 void gravity_torques(const Model& model, const KinematicsData& kin, const Vec3& gravity_world,
                      Eigen::VectorXd& torque);
 
-/// PD servo plus feed-forward, clamped to the URDF effort limits, for every robot dof.
+/// PD servo on position and velocity plus feed-forward, clamped to the URDF effort limits, for
+/// every robot dof: tau = kp (q* - q) + kd (dq* - dq) + ff, with kp, kd proportional to the limit.
 void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& target_rad,
-                   const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
-                   const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
+                   const Eigen::VectorXd& target_velocity_rad_s, const Eigen::VectorXd& position_rad,
+                   const Eigen::VectorXd& velocity_rad_s, const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
 
 /// The drag spring: critically damped, stiffness k = mass * drag_stiffness_per_kg, force
 /// clamped to drag_max_force_N; applied at the grabbed point.

@@ -31,6 +31,7 @@ void compute_pad_contact(const Model& model, const KinematicsData& kin, const Ob
 
 void compute_contacts(const Model& model, const KinematicsData& kin, const ObjectModel& object,
                       const Pose& world_T_object, ContactState& contacts) {
+  contacts.palm_normal_world = kin.world_T_link[model.hand.palm_link].rotation.col(2);
   for (int k = 0; k < model.pad_count(); ++k) compute_pad_contact(model, kin, object, world_T_object, k, contacts);
 }
 

@@ -16,6 +16,7 @@ struct ContactState {
   Eigen::Matrix3Xd object_normal_world;   ///< n_k, outward from the object
   Eigen::VectorXd distance_m;             ///< l_k = n_k . (x_k - o_k)
   Eigen::MatrixXd pad_jacobian;           ///< J: 3 m_c x m_theta, d x / d theta
+  Vec3 palm_normal_world = Vec3::UnitZ();  ///< +z of the palm frame: the grasping side
 };
 
 void resize_contacts(const Model& model, ContactState& contacts);

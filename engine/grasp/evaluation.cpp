@@ -156,11 +156,17 @@ Evaluation evaluate(const Model& model, const Params& params, const ContactState
   for (Eigen::Index i = 0; i < contacts.distance_m.size(); ++i)
     alignment += 0.5 * (1.0 + contacts.pad_normal_world.col(i).dot(contacts.object_normal_world.col(i)));
   alignment /= m_c;
+  // Equal grip forces must balance across the palm: the normals should sum along the palm normal.
+  Vec3 normal_sum = Vec3::Zero();
+  for (Eigen::Index i = 0; i < contacts.distance_m.size(); ++i) normal_sum += contacts.object_normal_world.col(i);
+  const Vec3& axis = contacts.palm_normal_world;
+  const Vec3 across = normal_sum - normal_sum.dot(axis) * axis;
+  e.grip_balance = p.grip_balance_weight * across.squaredNorm() / (m_c * m_c);
 
   e.joint_limit_barrier = p.joint_limit_weight * joint_limit;
   e.self_collision_barrier = p.self_collision_weight * self_collision;
   e.pad_alignment = p.pad_alignment_weight * alignment;
-  e.grasp = quality - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment;
+  e.grasp = quality - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance;
   e.contact = contact_evaluation(contacts.distance_m, p.contact_weight);
   return e;
 }

@@ -20,6 +20,7 @@ struct Evaluation {
   double joint_limit_barrier = 0;
   double self_collision_barrier = 0;
   double pad_alignment = 0;
+  double grip_balance = 0;  ///< |sum of n_k across the palm normal|^2 / m_c^2, weighted
   double floor = 0;     ///< the lower bound subtracted so that eps_grasp reaches 0 at the optimum
   double grasp = 0;     ///< eps_grasp
   double contact = 0;   ///< eps_contact = l^T M_l l / (2 m_c)

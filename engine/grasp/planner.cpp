@@ -33,6 +33,7 @@ void resize_planner(const Model& model, PlannerData& data) {
   data.step.setZero(n);
   data.tmp_mc.setZero(m_c);
   data.tmp_mc2.setZero(m_c);
+  data.distance_target_m.setZero(m_c);
   data.probe_theta.setZero(model.finger_dof_count());
   resize_contacts(model, data.base_contacts);
   // Which joints and pads each finger joint moves (its subtree).
@@ -101,6 +102,7 @@ void grasp_gradient(const Model& model, const Params& params, const HandConfigur
       const Vec6 twist = palm_twist_from_q(dq, params.length_scale_m);
       const Mat3 R = so3_exp(twist.tail<3>());
       data.probe_contacts = data.base_contacts;
+      data.probe_contacts.palm_normal_world = R * data.base_contacts.palm_normal_world;
       for (int k = 0; k < m_c; ++k) {
         data.probe_contacts.pad_point_world_m.col(k) =
             R * (data.base_contacts.pad_point_world_m.col(k) - palm) + palm + twist.head<3>();
@@ -134,8 +136,8 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   data.GGt.diagonal().array() += params.damping_mu * params.damping_mu;
   data.llt.compute(data.GGt);
 
-  // Contact term: -gamma_c G^+ M_l l.
-  data.tmp_mc = data.contacts.distance_m * params.contact_weight;
+  // Contact term: -gamma_c G^+ M_l (l - l_target), l_target = 0 but for gripping pads.
+  data.tmp_mc = (data.contacts.distance_m - data.distance_target_m) * params.contact_weight;
   data.llt.solveInPlace(data.tmp_mc);
   data.contact_step.noalias() = data.G.transpose() * data.tmp_mc;
   data.contact_step *= -params.gamma_c_per_s;

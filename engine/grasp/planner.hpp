@@ -36,6 +36,7 @@ struct PlannerData {
   Eigen::VectorXd contact_step, null_step, step, tmp_mc, tmp_mc2;
   Eigen::VectorXd probe_theta;
   Vec6 pending_object_twist = Vec6::Zero();  ///< compensation not yet applied (step caps)
+  Eigen::VectorXd distance_target_m;  ///< per pad: the l the contact term drives to (0, or a grip penetration < 0)
   int gradient_evaluations = 0;
 };
 

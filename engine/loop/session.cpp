@@ -1,9 +1,12 @@
 #include "engine/loop/session.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <random>
 #include <cmath>
 
 #include "engine/control/control.hpp"
+#include "engine/world/world.hpp"
 
 namespace graspd::engine {
 namespace {
@@ -13,6 +16,109 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kEventCapacity = 4096;
 
 bool all_finite(const HandConfiguration& q) { return q.world_T_palm.all_finite() && q.theta_rad.allFinite(); }
+
+/// Runs one stage and books its duration.
+template <class F>
+void timed(SessionData& d, int stage, F&& f) {
+  const auto start = Clock::now();
+  f();
+  const double s = std::chrono::duration<double>(Clock::now() - start).count();
+  d.timing.last_s[stage] = s;
+  d.timing.total_s[stage] += s;
+}
+
+Eigen::VectorXd robot_start_posture(const Model& model, const SessionSetup& s) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.robot.dof_count());
+  for (int dof = 0; dof < model.robot.dof_count(); ++dof) {
+    const JointModel& j = model.robot.joints[model.robot.dof_joints[dof]];
+    q[dof] = std::clamp(0.0, j.lower_rad, j.upper_rad);
+  }
+  for (size_t i = 0; i < model.hand.arm_dofs.size(); ++i) q[model.hand.arm_dofs[i]] = model.hand.home_arm_rad[i];
+  for (size_t i = 0; i < model.hand.finger_dofs.size(); ++i) q[model.hand.finger_dofs[i]] = s.theta_rad[static_cast<Eigen::Index>(i)];
+  return q;
+}
+
+}  // namespace
+
+/// The physical side of a session: the ODE world, the sensor models and the arm's commands.
+struct PhysicsData {
+  std::unique_ptr<World> world;
+  WorldState state;
+  std::mt19937_64 rng;
+  VisionState vision;
+  VisionMeasurement frame;
+  ObjectEstimate estimate;
+  TactileScratch tactile_scratch;
+  KinematicsData true_kin;      ///< the robot as simulated (for the camera's occlusion and the truth)
+  KinematicsData measured_kin;  ///< the robot as the encoders tell
+  ArmIkData ik;
+  Eigen::VectorXd q_target;     ///< servo targets, every dof
+  Eigen::VectorXd q_target_previous;
+  Eigen::VectorXd qd_target;    ///< target velocities, every dof
+  Eigen::VectorXd gravity_ff;
+  Pose measured_palm_previous;
+  Vec6 palm_motion = Vec6::Zero();  ///< measured palm displacement of the last tick (at the palm origin)
+  Pose prior_world_T_object;    ///< what is believed before the first camera frame
+  std::vector<bool> was_touching;
+  double touching_since_s = -1.0;
+  Vec3 lift_offset_m = Vec3::Zero();  ///< lift commanded so far
+  Vec3 track_centre_m = Vec3::Zero();
+};
+
+SessionData::SessionData() = default;
+SessionData::~SessionData() = default;
+
+namespace {
+
+void apply_physics_setup(const Model& model, SessionData& d) {
+  const SessionSetup& s = d.setup;
+  if (!d.physics) {
+    d.physics = std::make_unique<PhysicsData>();
+    PhysicsData& p = *d.physics;
+    // A non-owning handle: whoever holds the session holds the model for longer.
+    p.world = std::make_unique<World>(std::shared_ptr<const Model>(std::shared_ptr<const Model>{}, &model), s.object, s.params);
+    resize_world_state(model, p.state);
+    resize_kinematics(model.robot, p.true_kin);
+    resize_kinematics(model.robot, p.measured_kin);
+    resize_arm_ik(model, p.ik);
+    init_tactile_scratch(model, p.tactile_scratch);
+    p.gravity_ff.setZero(model.robot.dof_count());
+    p.was_touching.assign(static_cast<size_t>(model.pad_count()), false);
+    d.tactile.assign(static_cast<size_t>(model.pad_count()), TactileReading{});
+    d.joint_position_measured_rad.setZero(model.robot.dof_count());
+    d.joint_torque_Nm.setZero(model.robot.dof_count());
+    d.grip_penetration_m.setZero(model.pad_count());
+  }
+  PhysicsData& p = *d.physics;
+  const ObjectModel& object = model.objects[static_cast<size_t>(s.object)];
+  p.rng.seed(s.seed);
+  p.q_target = robot_start_posture(model, s);
+  p.q_target_previous = p.q_target;
+  p.qd_target.setZero(model.robot.dof_count());
+  p.world->set_params(d.params);
+  p.world->reset(p.q_target, s.world_T_object);
+  p.world->read(p.state);
+  init_vision(model, object, d.params, p.vision);
+  p.estimate = ObjectEstimate{};
+  p.prior_world_T_object = s.world_T_object;
+  p.touching_since_s = -1.0;
+  p.lift_offset_m.setZero();
+  std::fill(p.was_touching.begin(), p.was_touching.end(), false);
+  forward_kinematics(model.robot, model.world_T_robot_base, p.q_target, p.true_kin);
+  p.measured_kin = p.true_kin;
+  // The planner starts from where the arm really puts the palm.
+  d.hand.world_T_palm = p.true_kin.world_T_link[model.hand.palm_link];
+  p.measured_palm_previous = d.hand.world_T_palm;
+  d.grip_penetration_m.setZero();
+  d.joint_position_measured_rad = p.q_target;
+  d.joint_torque_Nm.setZero();
+  d.phase = GraspPhase::Approach;
+  d.phase_since_s = 0.0;
+  d.touched_table_after_lift = false;
+  d.lift_start_s = -1.0;
+  d.vision_frames = 0;
+  d.vision_rejected = 0;
+}
 
 void apply_setup(const Model& model, SessionData& d) {
   const SessionSetup& s = d.setup;
@@ -26,26 +132,18 @@ void apply_setup(const Model& model, SessionData& d) {
   d.world_T_object_belief = s.world_T_object;
   d.previous_belief = s.world_T_object;
   d.planner.pending_object_twist.setZero();
+  d.planner.distance_target_m.setZero();
   d.virtual_object = VirtualObject{};
   d.drag = DragState{};
   d.disturbance_count = 0;
   d.object_velocity_m_s.setZero();
   d.next_action = 0;
+  if (s.physics) apply_physics_setup(model, d);
   if (s.virtual_approach) {
     start_virtual_approach(model, d.params, d.hand.world_T_palm, d.world_T_object_belief, 0.0, d.virtual_object);
     log_event(d, EventType::ApproachStarted, d.virtual_object.start_offset_m);
   }
   d.grasp_target = grasp_target_pose(d.world_T_object_belief, 0.0, d.virtual_object);
-}
-
-/// Runs one stage and books its duration.
-template <class F>
-void timed(SessionData& d, int stage, F&& f) {
-  const auto start = Clock::now();
-  f();
-  const double s = std::chrono::duration<double>(Clock::now() - start).count();
-  d.timing.last_s[stage] = s;
-  d.timing.total_s[stage] += s;
 }
 
 /// Without physics, disturbances move the object as a point mass with strong damping (10 1/s),
@@ -80,7 +178,90 @@ void step_object_without_physics(const ObjectModel& object, const Params& p, Ses
   d.world_T_object_true.translation_m += d.object_velocity_m_s * dt;
 }
 
+/// The disturbances and the drag spring as forces on the ODE object.
+void apply_disturbances_to_world(const ObjectModel& object, const Params& p, SessionData& d) {
+  World& world = *d.physics->world;
+  const WorldState& st = d.physics->state;
+  d.disturbance_force_N.setZero();
+  for (std::size_t i = 0; i < d.disturbance_count;) {
+    Disturbance& dist = d.disturbances[i];
+    if (dist.impulse) {
+      world.add_object_impulse(dist.vector, dist.point_world_m);
+      d.disturbance_force_N += dist.vector / p.dt_s;
+    } else if (d.t_s < dist.until_s) {
+      world.add_object_force(dist.vector, dist.point_world_m);
+      d.disturbance_force_N += dist.vector;
+    }
+    if (dist.impulse || d.t_s >= dist.until_s) d.disturbances[i] = d.disturbances[--d.disturbance_count];
+    else ++i;
+  }
+  if (d.drag.active) {
+    const Vec3 grab = st.world_T_object * d.drag.grab_point_object_m;
+    const Vec3 grab_velocity = st.object_twist.head<3>() + st.object_twist.tail<3>().cross(grab - st.world_T_object.translation_m);
+    d.drag.applied_force_N = drag_force(p, object.mass_kg, grab, grab_velocity, d.drag.target_world_m);
+    world.add_object_force(d.drag.applied_force_N, grab);
+  } else {
+    d.drag.applied_force_N.setZero();
+  }
+}
+
+/// Phase machine of a physical grasp: approach, closing, held, lifting, carrying.
+void update_phase(SessionData& d, int touching, int pads) {
+  PhysicsData& p = *d.physics;
+  const SessionSetup& s = d.setup;
+  auto enter = [&](GraspPhase phase) {
+    d.phase = phase;
+    d.phase_since_s = d.t_s;
+  };
+  if (touching == pads) {
+    if (p.touching_since_s < 0) p.touching_since_s = d.t_s;
+  } else {
+    p.touching_since_s = -1.0;
+  }
+  switch (d.phase) {
+    case GraspPhase::Approach:
+      if (!d.virtual_object.active) enter(GraspPhase::Closing);
+      break;
+    case GraspPhase::Closing:
+      if (p.touching_since_s >= 0 && d.t_s - p.touching_since_s >= s.hold_before_s) {
+        enter(GraspPhase::Held);
+        if (s.track_radius_m > 0) {
+          d.drag.active = true;
+          d.drag.grab_point_object_m.setZero();
+          p.track_centre_m = p.state.world_T_object.translation_m - Vec3(s.track_radius_m, 0, 0);
+          d.drag.target_world_m = p.state.world_T_object.translation_m;
+          log_event(d, EventType::DragStarted, d.drag.target_world_m);
+        }
+      }
+      break;
+    case GraspPhase::Held:
+      if (s.lift_height_m > 0) {
+        enter(GraspPhase::Lifting);
+        d.lift_start_s = d.t_s;
+        log_event(d, EventType::LiftStarted, Vec3(0, 0, s.lift_height_m));
+      }
+      break;
+    case GraspPhase::Lifting:
+      if (d.t_s - d.lift_start_s >= s.lift_duration_s) enter(GraspPhase::Carrying);
+      break;
+    case GraspPhase::Carrying:
+      break;
+  }
+}
+
 }  // namespace
+
+const char* phase_name(GraspPhase phase) {
+  switch (phase) {
+    case GraspPhase::Approach: return "approach";
+    case GraspPhase::Closing: return "closing";
+    case GraspPhase::Held: return "held";
+    case GraspPhase::Lifting: return "lifting";
+    case GraspPhase::Carrying: return "carrying";
+  }
+  return "unknown";
+}
+
 
 const char* event_name(EventType type) {
   switch (type) {
@@ -131,8 +312,9 @@ std::vector<std::string> recording_columns(const Model& model) {
   for (int dof : model.hand.finger_dofs) c.push_back("q_" + model.robot.joints[model.robot.dof_joints[dof]].name);
   for (const char* name : {"palm_x", "palm_y", "palm_z", "obj_x", "obj_y", "obj_z", "est_x", "est_y", "est_z",
                            "target_x", "target_y", "target_z", "eps_contact_true", "approach",
-                           "barrier_joint_limit", "barrier_self_collision", "pad_alignment"})
+                           "barrier_joint_limit", "barrier_self_collision", "pad_alignment", "phase", "on_table", "palm_error_m"})
     c.emplace_back(name);
+  for (const PadModel& pad : model.hand.pads) c.push_back("f_" + pad.name);
   return c;
 }
 
@@ -158,54 +340,162 @@ void reset_session(const Model& model, SessionData& d) {
 void step_session(const Model& model, SessionData& d) {
   const ObjectModel& object = model.objects[static_cast<std::size_t>(d.setup.object)];
   const Params& p = d.params;
+  PhysicsData* phys = d.physics.get();
+  const int m_c = model.pad_count(), m_theta = model.finger_dof_count();
 
   timed(d, kStageScript, [&] {
     const auto& script = d.setup.script;
     while (d.next_action < script.size() && script[d.next_action].t_s <= d.t_s + 0.5 * p.dt_s) {
       const ScriptedAction& a = script[d.next_action++];
-      if (a.type == EventType::ObjectJump) d.world_T_object_true.translation_m += a.vector_m;
-      else if (a.type == EventType::BeliefShift) d.belief_offset_m += a.vector_m;
+      if (a.type == EventType::ObjectJump) {
+        d.world_T_object_true.translation_m += a.vector_m;
+        if (phys) phys->world->set_object_pose(d.world_T_object_true, Vec6::Zero());
+      } else if (a.type == EventType::BeliefShift) {
+        d.belief_offset_m += a.vector_m;
+        if (phys) phys->estimate.world_T_object.translation_m += a.vector_m;
+      } else if (a.type == EventType::PushApplied && phys) {
+        phys->world->add_object_impulse(a.vector_m, d.world_T_object_true.translation_m);
+      }
       log_event(d, a.type, a.vector_m);
     }
   });
   timed(d, kStageSense, [&] {
-    // Without physics or sensor models, the measurement is the true pose.
+    if (!phys) return;  // without physics the measurement is the true pose
+    WorldState& st = phys->state;
+    phys->world->read(st);
+    d.world_T_object_true = st.world_T_object;
+    d.object_on_table = st.object_on_table;
+    sense_encoders(p, phys->rng, st.joint_position_rad, d.joint_position_measured_rad);
+    sense_tactile(p, phys->rng, st.pads, d.tactile);
+    forward_kinematics(model.robot, model.world_T_robot_base, st.joint_position_rad, phys->true_kin);
+    vision_capture(model, p, phys->rng, d.t_s, st.world_T_object, phys->true_kin, phys->vision);
+    forward_kinematics(model.robot, model.world_T_robot_base, d.joint_position_measured_rad, phys->measured_kin);
   });
   timed(d, kStageEstimate, [&] {
     d.previous_belief = d.world_T_object_belief;
-    d.world_T_object_belief = d.world_T_object_true;
-    d.world_T_object_belief.translation_m += d.belief_offset_m;
+    if (!phys) {
+      d.world_T_object_belief = d.world_T_object_true;
+      d.world_T_object_belief.translation_m += d.belief_offset_m;
+      return;
+    }
+    ObjectEstimate& e = phys->estimate;
+    const Pose& palm_now = phys->measured_kin.world_T_link[model.hand.palm_link];
+    phys->palm_motion = twist_between(phys->measured_palm_previous, palm_now);
+    const bool carried = d.phase == GraspPhase::Lifting || d.phase == GraspPhase::Carrying;
+    if (carried && e.initialised) {
+      // A held object moves with the hand: predict it with the palm's measured motion.
+      const Pose delta = palm_now * phys->measured_palm_previous.inverse();
+      e.world_T_object = delta * e.world_T_object;
+      Vec6 twist = phys->palm_motion / p.dt_s;
+      twist.head<3>() += twist.tail<3>().cross(e.world_T_object.translation_m - palm_now.translation_m);
+      e.twist = twist;
+    } else {
+      estimator_predict(p.dt_s, e);
+      // Without fresh frames (occlusion) the constant-velocity guess fades out.
+      if (d.t_s - e.last_vision_exposure_s > 3.0 / p.vision_rate_hz) e.twist *= std::max(0.0, 1.0 - 20.0 * p.dt_s);
+    }
+    phys->measured_palm_previous = palm_now;
+    if (vision_receive(d.t_s, phys->vision, phys->frame)) {
+      // While the hand holds the object, a frame far from the carried estimate is an outlier
+      // (the object is mostly hidden by the fingers then).
+      const bool outlier = carried && e.initialised &&
+                           (phys->frame.world_T_object.translation_m - e.world_T_object.translation_m).norm() >
+                               p.vision_gate_m;
+      if (outlier) ++d.vision_rejected;
+      else if (estimator_vision_update(p, phys->frame, d.t_s, e)) ++d.vision_frames;
+    }
+    estimator_tactile_update(model, p, object, d.tactile, phys->measured_kin, e, phys->tactile_scratch);
+    d.world_T_object_belief = e.initialised ? e.world_T_object : phys->prior_world_T_object;
+    int touching = 0;
+    for (int k = 0; k < m_c; ++k) {
+      const bool now = d.tactile[static_cast<size_t>(k)].touching;
+      touching += now ? 1 : 0;
+      if (now != phys->was_touching[static_cast<size_t>(k)])
+        log_event(d, now ? EventType::Touch : EventType::Release, Vec3(k, d.tactile[static_cast<size_t>(k)].force_N, 0));
+      phys->was_touching[static_cast<size_t>(k)] = now;
+    }
+    update_phase(d, touching, m_c);
+    if (d.phase == GraspPhase::Carrying && d.t_s - d.phase_since_s < 0.5 * p.dt_s)
+      d.palm_T_object_lifted = phys->measured_kin.world_T_link[model.hand.palm_link].inverse() * d.world_T_object_true;
+    if ((d.phase == GraspPhase::Carrying) && d.object_on_table) d.touched_table_after_lift = true;
   });
   double* row = d.row_scratch.data();
   timed(d, kStagePlan, [&] {
     const bool was_approaching = d.virtual_object.active;
     const Pose target = grasp_target_pose(d.world_T_object_belief, d.t_s, d.virtual_object);
     if (was_approaching && !d.virtual_object.active) log_event(d, EventType::ApproachMerged);
-    const Vec6 dc = twist_between(d.grasp_target, target);  // dc_real + dc_virtual, Eqn (29)
+    Vec6 dc = twist_between(d.grasp_target, target);  // dc_real + dc_virtual, Eqn (29)
     d.grasp_target = target;
+    if (phys) {
+      const Pose& palm_now = phys->measured_kin.world_T_link[model.hand.palm_link];
+      if (d.phase == GraspPhase::Lifting || d.phase == GraspPhase::Carrying) {
+        // The hand carries the object: only motion relative to the hand is the object's own.
+        Vec6 carried = phys->palm_motion;
+        carried.head<3>() += phys->palm_motion.tail<3>().cross(target.translation_m - palm_now.translation_m);
+        dc -= carried;
+      }
+      if (d.phase == GraspPhase::Lifting) {
+        // The lift is a motion of the virtual object the hand holds (Eqn 29).
+        const double u0 = (d.t_s - d.lift_start_s) / d.setup.lift_duration_s;
+        const double u1 = (d.t_s + p.dt_s - d.lift_start_s) / d.setup.lift_duration_s;
+        dc[2] += d.setup.lift_height_m * (minimum_jerk(u1) - minimum_jerk(u0));
+      }
+      if (d.drag.active && d.setup.track_radius_m > 0) {
+        const double phi = d.setup.track_speed_m_s / d.setup.track_radius_m * (d.t_s - d.phase_since_s);
+        d.drag.target_world_m = phys->track_centre_m + d.setup.track_radius_m * Vec3(std::cos(phi), std::sin(phi), 0);
+      }
+      // Grasp force: a touching pad is driven into the object until its force meets the set point.
+      for (int k = 0; k < m_c; ++k) {
+        double& pen = d.grip_penetration_m[k];
+        const TactileReading& r = d.tactile[static_cast<size_t>(k)];
+        if (r.touching) pen = std::clamp(pen + p.grip_force_gain * (p.grip_force_N - r.force_N) * p.dt_s, 0.0, 0.01);
+        else pen = std::max(0.0, pen - 0.02 * p.dt_s);
+        // Until the virtual copy has merged, the open hand keeps a clearance; then it closes.
+        d.planner.distance_target_m[k] = d.phase == GraspPhase::Approach ? p.approach_clearance_m : -pen;
+      }
+    }
     // The state this tick reports is the one the planner evaluated, before its step.
     const Vec3 palm = d.hand.world_T_palm.translation_m;
-    const int m_c = model.pad_count(), m_theta = model.finger_dof_count();
     for (int i = 0; i < m_theta; ++i) row[11 + m_c + i] = d.hand.theta_rad[i];
     for (int i = 0; i < 3; ++i) row[11 + m_c + m_theta + i] = palm[i];
     d.last_step = plan_step(model, p, object, target, dc, d.hand, d.planner);
   });
   timed(d, kStageCommand, [&] {
-    // The free-floating hand follows the plan exactly; the truth contacts are for telemetry.
-    compute_contacts(model, d.planner.kin, object, d.world_T_object_true, d.truth_contacts);
+    if (!phys) {
+      // The free-floating hand follows the plan exactly; the truth contacts are for telemetry.
+      compute_contacts(model, d.planner.kin, object, d.world_T_object_true, d.truth_contacts);
+    } else {
+      // Arm IK realises the planned palm; the fingers take the planned joints; PD + gravity.
+      arm_ik_step(model, p, d.hand.world_T_palm, phys->q_target, phys->ik);
+      for (int i = 0; i < m_theta; ++i) phys->q_target[model.hand.finger_dofs[i]] = d.hand.theta_rad[i];
+      phys->qd_target = (phys->q_target - phys->q_target_previous) / p.dt_s;
+      phys->q_target_previous = phys->q_target;
+      gravity_torques(model, phys->measured_kin, Vec3(0, 0, -p.gravity_m_s2), phys->gravity_ff);
+      servo_torques(model, p, phys->q_target, phys->qd_target, d.joint_position_measured_rad,
+                    phys->state.joint_velocity_rad_s, phys->gravity_ff, d.joint_torque_Nm);
+      phys->world->set_joint_torques(d.joint_torque_Nm);
+      compute_contacts(model, phys->true_kin, object, d.world_T_object_true, d.truth_contacts);
+      d.palm_tracking_error_m = (phys->true_kin.world_T_link[model.hand.palm_link].translation_m -
+                                 d.hand.world_T_palm.translation_m).norm();
+    }
     d.eps_contact_true = contact_evaluation(d.truth_contacts.distance_m, p.contact_weight);
   });
   bool fault = false;
   timed(d, kStageStep, [&] {
-    step_object_without_physics(object, p, d);
-    fault = !all_finite(d.hand) || !std::isfinite(d.planner.evaluation.grasp) ||
+    if (phys) {
+      apply_disturbances_to_world(object, p, d);
+      phys->world->step(p.dt_s);
+      fault = !phys->world->finite();
+    } else {
+      step_object_without_physics(object, p, d);
+    }
+    fault = fault || !all_finite(d.hand) || !std::isfinite(d.planner.evaluation.grasp) ||
             !std::isfinite(d.planner.evaluation.contact) || !d.world_T_object_true.all_finite();
     d.t_s += p.dt_s;
     ++d.tick;
   });
   timed(d, kStagePublish, [&] {
     const Evaluation& e = d.planner.evaluation;
-    const int m_c = model.pad_count(), m_theta = model.finger_dof_count();
     row[0] = d.t_s - p.dt_s;
     row[1] = e.grasp;
     row[2] = e.contact;
@@ -222,14 +512,24 @@ void step_session(const Model& model, SessionData& d) {
     tail[11] = e.joint_limit_barrier;
     tail[12] = e.self_collision_barrier;
     tail[13] = e.pad_alignment;
+    tail[14] = static_cast<double>(d.phase);
+    tail[15] = d.object_on_table ? 1.0 : 0.0;
+    tail[16] = d.palm_tracking_error_m;
+    for (int k = 0; k < m_c; ++k) tail[17 + k] = d.tactile.empty() ? 0.0 : d.tactile[static_cast<size_t>(k)].force_N;
     const auto out = d.recording.append();
     for (std::size_t i = 0; i < out.size(); ++i) out[i] = row[i];
   });
   if (fault) {
+    // Never a crash: report, then start the session again from its setup (time goes on).
     log_event(d, EventType::NumericalFault);
     const double t = d.t_s;
+    const std::int64_t tick = d.tick;
+    const std::size_t next_action = d.next_action;
     apply_setup(model, d);
     d.t_s = t;
+    d.tick = tick;
+    d.next_action = next_action;
+    log_event(d, EventType::Reset);
   }
 }
 

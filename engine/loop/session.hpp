@@ -11,6 +11,7 @@
 #include "engine/grasp/planner.hpp"
 #include "engine/grasp/virtual_object.hpp"
 #include "engine/loop/recording.hpp"
+#include "engine/sensors/sensors.hpp"
 
 namespace graspd::engine {
 
@@ -62,6 +63,12 @@ struct SessionSetup {
   std::vector<ScriptedAction> script;  ///< sorted by time
   double duration_s = 6.0;
   std::uint64_t seed = 1;
+  bool physics = false;       ///< the ODE world, sensors and estimator; else the hand follows the plan exactly
+  double lift_height_m = 0;   ///< > 0: once held for `hold_before_s`, lift the object by this much
+  double lift_duration_s = 1.0;
+  double hold_before_s = 0.3;
+  double track_radius_m = 0;  ///< > 0: once held, drag the object along a horizontal circle
+  double track_speed_m_s = 0.1;
 };
 
 /// Stage order of one tick.
@@ -98,7 +105,18 @@ struct RunControl {
   double time_scale = 1.0;           ///< < 1: slow motion (the runner ticks the session less often)
 };
 
+struct PhysicsData;  // the ODE world and the sensor models (session.cpp)
+
+/// Grasp phases of a physical session.
+enum class GraspPhase { Approach, Closing, Held, Lifting, Carrying };
+const char* phase_name(GraspPhase phase);
+
 struct SessionData {
+  SessionData();
+  ~SessionData();
+  SessionData(const SessionData&) = delete;
+  SessionData& operator=(const SessionData&) = delete;
+
   SessionSetup setup;     ///< to reset to
   Params params;
   double t_s = 0.0;
@@ -123,6 +141,22 @@ struct SessionData {
   Vec3 disturbance_force_N = Vec3::Zero();  ///< total disturbance force applied in the last tick
   RunControl control;
   Vec3 object_velocity_m_s = Vec3::Zero();  ///< physics none: the object as a damped point mass
+
+  // Physical sessions only (setup.physics): the world and sensors, and what they report.
+  std::unique_ptr<PhysicsData> physics;
+  std::vector<TactileReading> tactile;           ///< one per pad, this tick
+  Eigen::VectorXd joint_position_measured_rad;   ///< encoders, every robot dof
+  Eigen::VectorXd joint_torque_Nm;               ///< commanded (clamped) torques, every robot dof
+  Eigen::VectorXd grip_penetration_m;            ///< per pad: how far the plan pushes a touching pad in
+  GraspPhase phase = GraspPhase::Approach;
+  double phase_since_s = 0.0;
+  Pose palm_T_object_lifted;                     ///< the grasp right after the lift
+  bool touched_table_after_lift = false;
+  double lift_start_s = -1.0;
+  bool object_on_table = false;
+  std::int64_t vision_frames = 0;    ///< camera frames fused into the estimate
+  std::int64_t vision_rejected = 0;  ///< frames rejected as outliers while the object was held
+  double palm_tracking_error_m = 0.0;            ///< commanded vs measured palm
 
   std::vector<Event> events;    ///< capacity reserved; `events_dropped` counts overflow
   std::size_t events_dropped = 0;

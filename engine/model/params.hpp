@@ -26,6 +26,7 @@ struct Params {
   double self_collision_distance_m = 0.025;  ///< barrier when pads of two fingers come closer
   double self_collision_weight = 1.0;
   double pad_alignment_weight = 0.5;     ///< prefers pad normals that face the object normal
+  double grip_balance_weight = 1.0;      ///< prefers pad normals whose sum lies along the palm normal
   double contact_weight = 1.0;           ///< M_l = contact_weight * I
 
   // Evaluation functions, grasp-math.md section 4.
@@ -53,10 +54,12 @@ struct Params {
   double max_contacts_per_pair = 4;
 
   // Joint servos (PD on the commanded targets, torque clamped to the URDF effort limits).
-  double arm_kp_Nm_rad = 300.0;
-  double arm_kd_Nms_rad = 8.0;
-  double finger_kp_Nm_rad = 3.0;
-  double finger_kd_Nms_rad = 0.02;
+  // Gains per N m of the joint's effort limit, so that a strong joint gets a stiff servo.
+  double arm_kp_per_effort = 8.0;        ///< 1/rad
+  double arm_kd_per_effort = 0.06;       ///< s/rad
+  double finger_kp_per_effort = 2.0;     ///< 1/rad
+  double finger_kd_per_effort = 0.002;   ///< s/rad
+  double approach_clearance_m = 0.015;   ///< physics: pads keep this off the virtual object until it merges
   double ik_damping = 0.02;              ///< damped least squares of the arm IK
   double ik_posture_gain = 0.5;          ///< null-space pull towards the home posture (1/s)
 
@@ -76,7 +79,8 @@ struct Params {
   double vision_occlusion_limit = 0.8;   ///< more of the object hidden than this: no measurement
   double estimator_vision_gain = 0.3;    ///< share of the innovation taken per measurement
   double estimator_velocity_gain = 0.05;
-  double estimator_tactile_gain = 0.1;   ///< share of the tactile correction taken per tick
+  double estimator_tactile_gain = 0.1;
+  double vision_gate_m = 0.01;           ///< a held object's frame farther than this from the estimate is rejected   ///< share of the tactile correction taken per tick
 
   // Disturbances.
   double drag_stiffness_per_kg = 400.0;  ///< drag spring k / m (1/s^2), critically damped

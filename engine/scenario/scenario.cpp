@@ -12,6 +12,12 @@ constexpr std::array kScenarios = {
     ScenarioInfo{"fig12",
                  "the paper's Fig. 12: approach from >= 20 cm through the virtual object, the object jumps 3 cm "
                  "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s"},
+    ScenarioInfo{"lift",
+                 "physics: the object rests on the table, the hand approaches from >= 20 cm through the virtual object, "
+                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s"},
+    ScenarioInfo{"track",
+                 "physics: the hand grasps the object on the table, then the drag spring pulls it along a circle "
+                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp"},
     ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens"},
 };
 
@@ -30,7 +36,7 @@ Pose palm_pose_for_grasp_centre(const Model& model, const Vec3& grasp_centre_wor
 }
 
 SessionSetup make_setup(const Model& model, const std::string& name, const Params& params, int object,
-                        std::uint64_t seed, double duration_s) {
+                        std::uint64_t seed, double duration_s, bool physics) {
   if (object < 0 || object >= static_cast<int>(model.objects.size()))
     throw std::invalid_argument("object index out of range");
   SessionSetup s;
@@ -39,7 +45,15 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
   s.object = object;
   s.seed = seed;
   s.duration_s = duration_s;
+  s.physics = physics;
   s.world_T_object = model.world_T_object_start;
+  if (physics) {
+    // Resting on the table: the lowest point of the object at the table top.
+    const ObjectModel& o = model.objects[static_cast<size_t>(object)];
+    // For a convex shape the point nearest to one far below is its lowest point.
+    const double lowest = -nearest_surface_point(o.shape, Vec3(0, 0, -10.0)).point_m.z();
+    s.world_T_object.translation_m.z() = model.table.height_m + lowest + 1e-4;
+  }
   s.theta_rad = Eigen::Map<const Eigen::VectorXd>(model.hand.home_finger_rad.data(),
                                                   static_cast<Eigen::Index>(model.hand.home_finger_rad.size()));
   const Vec3 object_centre = s.world_T_object.translation_m;
@@ -49,6 +63,19 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
     s.script.push_back({params.fig12_jump_time_s, EventType::ObjectJump, Vec3(0.0, params.fig12_jump_m, 0.0)});
     s.script.push_back({params.fig12_belief_time_s, EventType::BeliefShift, Vec3(params.fig12_belief_shift_m, 0.0, 0.0)});
     std::sort(s.script.begin(), s.script.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+  } else if (name == "lift" || name == "track") {
+    if (!physics) throw std::invalid_argument("scenario '" + name + "' needs physics (--physics ode)");
+    s.world_T_palm = palm_pose_for_grasp_centre(model, object_centre + kApproachOffset_m);  // the arm's home replaces it
+    s.virtual_approach = true;
+    if (name == "lift") {
+      s.lift_height_m = 0.10;
+      s.lift_duration_s = 1.0;
+      s.script.push_back({3.5, EventType::PushApplied, Vec3(0.0, 0.04, 0.0)});
+    } else {
+      s.track_radius_m = 0.05;
+      s.track_speed_m_s = 0.1;
+      s.params.grip_force_N = std::min(s.params.grip_force_N, 1.0);
+    }
   } else if (name == "hold") {
     s.world_T_palm = palm_pose_for_grasp_centre(model, object_centre);
     s.virtual_approach = false;

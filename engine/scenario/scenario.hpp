@@ -19,7 +19,7 @@ std::span<const ScenarioInfo> scenarios();
 /// The setup of scenario `name` for the model's object `object` (index). Throws
 /// std::invalid_argument naming an unknown scenario and listing the known ones.
 SessionSetup make_setup(const Model& model, const std::string& name, const Params& params, int object,
-                        std::uint64_t seed, double duration_s);
+                        std::uint64_t seed, double duration_s, bool physics = false);
 
 /// The palm pose that puts the hand's grasp centre at `grasp_centre_world_m`, palm normal down
 /// (world -z) and fingers along world +x.

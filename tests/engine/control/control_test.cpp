@@ -82,7 +82,7 @@ TEST(Servo, ClampsToEffortLimits) {
   auto m = load_model(test::default_config());
   const int n = m->robot.dof_count();
   Eigen::VectorXd target = Eigen::VectorXd::Constant(n, 100.0), zero = Eigen::VectorXd::Zero(n), tau(n);
-  servo_torques(*m, m->defaults, target, zero, zero, zero, tau);
+  servo_torques(*m, m->defaults, target, zero, zero, zero, zero, tau);
   for (int d = 0; d < n; ++d) EXPECT_DOUBLE_EQ(tau[d], m->robot.joints[m->robot.dof_joints[d]].effort_limit);
 }
 

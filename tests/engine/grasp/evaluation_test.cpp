@@ -100,7 +100,7 @@ void check_against_definitions(const Model& m, int trials, unsigned seed) {
       const double sum = p.weight_velocity_1 * r.v1 + p.weight_velocity_2 * r.v2 + p.weight_force_1 * r.f1 +
                          p.weight_force_2 * r.f2 + p.weight_passive_1 * r.p1 + p.weight_passive_2 * r.p2 +
                          p.weight_active_1 / (r.a1 + p.eval_delta) + p.weight_active_2 / r.a2;
-      EXPECT_NEAR(e.grasp, sum - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment,
+      EXPECT_NEAR(e.grasp, sum - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance,
                   1e-9 * (1 + std::abs(sum)));
       // The floor is a lower bound: the quality part never goes below zero.
       EXPECT_GE(sum - e.floor, -1e-12);
@@ -127,7 +127,7 @@ TEST(Evaluation, EveryWeightChangesEpsGrasp) {
   const double e0 = evaluate_configuration(*m, base, s.q, object, s.world_T_object, data.kin, data.contacts, data.eval_ws).grasp;
   for (const char* key : {"eval.weight_velocity_1", "eval.weight_velocity_2", "eval.weight_force_1", "eval.weight_force_2",
                           "eval.weight_passive_1", "eval.weight_passive_2", "eval.weight_active_1",
-                          "eval.weight_active_2", "planner.pad_alignment_weight"}) {
+                          "eval.weight_active_2", "planner.pad_alignment_weight", "planner.grip_balance_weight"}) {
     Params p = base;
     set_param(p, key, base.*(find_param(key)->member) + 0.5);
     const double e1 = evaluate_configuration(*m, p, s.q, object, s.world_T_object, data.kin, data.contacts, data.eval_ws).grasp;

@@ -50,3 +50,18 @@ TEST(Allocation, HeadlessTicksAllocateNothingAfterWarmUp) {
 
 }  // namespace
 }  // namespace graspd::engine
+
+namespace graspd::engine {
+namespace {
+
+TEST(Allocation, PhysicalTicksAllocateNothingAfterWarmUp) {
+  auto model = load_model(test::default_config());
+  const SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index("box"), 1, 6.0, true);
+  auto session = make_session(*model, setup);
+  for (int i = 0; i < 200; ++i) step_session(*model, *session);  // warm-up
+  EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << "approach and closing";
+  EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << "holding and lifting";
+}
+
+}  // namespace
+}  // namespace graspd::engine
