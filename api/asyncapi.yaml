@@ -9,8 +9,8 @@ info:
     `events` and `timing` with a `rate_hz` up to 120. Every command is acknowledged (`ack`) or
     refused (`error` with a code and a reason).
 
-    Flow control: telemetry keeps only the newest frame per client (stale frames are dropped and
-    counted in `status`); events and replies are reliable in a bounded queue (1024): a client that
+    Flow control: telemetry (and timing) keep only the newest frame per client (stale telemetry
+    frames are dropped and counted in `status`); events and replies are reliable in a bounded queue (1024): a client that
     cannot keep up is closed with code 1008 and a reason. Messages over 65536 bytes close the
     connection with code 1009. Commands are limited to 200 per second per connection (`rate_limited`).
 

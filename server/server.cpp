@@ -316,7 +316,7 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
             if (!snap) snap = s->latest();
             timing = std::make_shared<const std::string>(timing_frame(*snap));
           }
-          c->offer_reliable(timing);
+          c->offer_timing(timing);
         }
         if (rate > 0 && now_s >= c->next_status_s) {
           c->next_status_s = now_s + 1.0;

@@ -169,6 +169,14 @@ void WsSession::offer_telemetry(Frame frame, std::int64_t wall_ns) {
   });
 }
 
+void WsSession::offer_timing(Frame frame) {
+  net::post(ws_.get_executor(), [self = shared_from_this(), f = std::move(frame)]() mutable {
+    if (self->closing_ || !self->accepted_) return;
+    self->timing_ = std::move(f);
+    self->maybe_write();
+  });
+}
+
 void WsSession::offer_reliable(Frame message) {
   net::post(ws_.get_executor(), [self = shared_from_this(), m = std::move(message)]() mutable {
     self->enqueue_reliable(std::move(m));
@@ -202,6 +210,7 @@ void WsSession::fail(std::string reason) {
   close_reason_ = std::move(reason);
   reliable_.clear();
   telemetry_.reset();
+  timing_.reset();
   if (writing_) {
     // A write is stuck in flight: the reason cannot be sent, so drop the connection.
     beast::error_code ignored;
@@ -226,6 +235,10 @@ void WsSession::maybe_write() {
   if (!reliable_.empty()) {
     writing_frame_ = std::move(reliable_.front());
     reliable_.pop_front();
+    writing_is_telemetry_ = false;
+  } else if (timing_) {
+    writing_frame_ = std::move(timing_);
+    timing_.reset();
     writing_is_telemetry_ = false;
   } else if (telemetry_) {
     writing_frame_ = std::move(telemetry_);

@@ -34,6 +34,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   // Called by the publisher from any thread; the work is posted to this client's strand.
   void offer_telemetry(Frame frame, std::int64_t snapshot_wall_ns);
+  void offer_timing(Frame frame);  ///< newest-only, like telemetry
   void offer_reliable(Frame message);
   void close_with(std::string reason);
 
@@ -65,7 +66,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   const std::string subprotocol_;
   beast::flat_buffer buffer_;
   std::deque<Frame> reliable_;
-  Frame telemetry_;
+  Frame telemetry_, timing_;
   std::int64_t telemetry_wall_ns_ = 0;
   Frame writing_frame_;
   bool writing_is_telemetry_ = false;
