@@ -315,6 +315,8 @@ std::vector<std::string> recording_columns(const Model& model) {
                            "barrier_joint_limit", "barrier_self_collision", "pad_alignment", "phase", "on_table", "palm_error_m"})
     c.emplace_back(name);
   for (const PadModel& pad : model.hand.pads) c.push_back("f_" + pad.name);
+  for (const PadModel& pad : model.hand.pads) c.push_back("ltrue_" + pad.name);
+  for (const PadModel& pad : model.hand.pads) c.push_back("ltarget_" + pad.name);
   return c;
 }
 
@@ -515,7 +517,11 @@ void step_session(const Model& model, SessionData& d) {
     tail[14] = static_cast<double>(d.phase);
     tail[15] = d.object_on_table ? 1.0 : 0.0;
     tail[16] = d.palm_tracking_error_m;
-    for (int k = 0; k < m_c; ++k) tail[17 + k] = d.tactile.empty() ? 0.0 : d.tactile[static_cast<size_t>(k)].force_N;
+    for (int k = 0; k < m_c; ++k) {
+      tail[17 + k] = d.tactile.empty() ? 0.0 : d.tactile[static_cast<size_t>(k)].force_N;
+      tail[17 + m_c + k] = d.truth_contacts.distance_m[k];
+      tail[17 + 2 * m_c + k] = d.planner.distance_target_m[k];
+    }
     const auto out = d.recording.append();
     for (std::size_t i = 0; i < out.size(); ++i) out[i] = row[i];
   });
