@@ -64,3 +64,17 @@ void BM_HeadlessTickFig12(benchmark::State& state) {
 BENCHMARK(BM_HeadlessTickFig12);
 
 }  // namespace
+
+namespace {
+
+// The full physical loop step of `lift` (every stage: sensors, estimator, plan, IK, servos, ODE).
+void BM_PhysicalTickLift(benchmark::State& state) {
+  static auto model = load_model(default_config_path());
+  const SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index("sphere"), 1, 1e6, true);
+  auto session = make_session(*model, setup, 4096);
+  for (int i = 0; i < 1500; ++i) step_session(*model, *session);  // approached and closing
+  for (auto _ : state) step_session(*model, *session);
+}
+BENCHMARK(BM_PhysicalTickLift);
+
+}  // namespace
