@@ -173,14 +173,16 @@ components:
       properties:
         scenario: {type: string, default: fig12}
         object: {type: string, description: an object of the scene (default its default object)}
+        physics: {enum: [ode, none], default: none, description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly'}
         params: {type: object, additionalProperties: {type: number}}
     SessionSummary:
       type: object
-      required: [id, scenario, object, t_s, tick, paused, time_scale, clients, age_s, idle_s]
+      required: [id, scenario, object, physics, t_s, tick, paused, time_scale, clients, age_s, idle_s]
       properties:
         id: {type: string, pattern: '^s[0-9]+$'}
         scenario: {type: string}
         object: {type: string}
+        physics: {enum: [ode, none]}
         t_s: {type: number}
         tick: {type: integer}
         paused: {type: boolean}
@@ -230,7 +232,7 @@ components:
           properties:
             touching: {type: array, items: {type: number, enum: [0, 1]}}
             force_N: {type: array, items: {$ref: '#/components/schemas/Num'}}
-            provided: {type: boolean, description: false while the physics driver does not provide contacts (zeros)}
+            provided: {type: boolean, description: 'true in a physical session (tactile sensors); false without physics (zeros)'}
         drag:
           type: object
           required: [active, target_world_m, force_N]

@@ -333,10 +333,11 @@ std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t
     w.pose(s.world_T_link[i]);
   }
   w.raw("],\"pads\":{\"touching\":");
-  w.array(s.pad_touching_placeholder);
+  w.array(s.pad_touching);
   w.raw(",\"force_N\":");
-  w.array(s.pad_force_N_placeholder);
-  w.raw(",\"provided\":false},\"drag\":{\"active\":");
+  w.array(s.pad_force_N);
+  w.raw(s.pads_provided ? ",\"provided\":true" : ",\"provided\":false");
+  w.raw("},\"drag\":{\"active\":");
   w.raw(s.drag_active ? "true" : "false");
   w.raw(",\"target_world_m\":");
   w.array(s.drag_target_world_m);

@@ -123,8 +123,14 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     if (body.is_discarded()) return error_response(req, 400, "malformed_json", "the body is not valid JSON");
     if (!body.is_object()) return error_response(req, 400, "bad_request", "the body must be a JSON object");
     for (const auto& [k, v] : body.items())
-      if (k != "scenario" && k != "params" && k != "object")
-        return error_response(req, 400, "unknown_field", "field '" + k + "' is not known (scenario, params, object)");
+      if (k != "scenario" && k != "params" && k != "object" && k != "physics")
+        return error_response(req, 400, "unknown_field", "field '" + k + "' is not known (scenario, params, object, physics)");
+    bool physics = false;
+    if (body.contains("physics")) {
+      if (!body["physics"].is_string() || (body["physics"] != "ode" && body["physics"] != "none"))
+        return error_response(req, 400, "bad_request", "physics: must be \"ode\" (the physical world) or \"none\"");
+      physics = body["physics"] == "ode";
+    }
     std::string scenario = "fig12", object;
     if (body.contains("scenario")) {
       if (!body["scenario"].is_string()) return error_response(req, 400, "bad_request", "scenario: must be a string");
@@ -153,7 +159,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     for (const auto& s : engine::scenarios()) known = known || scenario == s.name;
     if (!known) return error_response(req, 400, "unknown_scenario", "scenario '" + scenario + "' does not exist (GET /api/v1/scenarios)");
     try {
-      auto s = mgr.create(scenario, params, object);
+      auto s = mgr.create(scenario, params, object, physics);
       json out = s->summary();
       out["ws_url"] = "/api/v1/sessions/" + s->id + "/ws";
       auto res = json_response(req, 201, out);

@@ -45,6 +45,7 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
       model(std::move(model_)),
       scenario(data->setup.scenario),
       object(data->setup.object),
+      physics(data->setup.physics),
       object_name(model->objects[static_cast<std::size_t>(data->setup.object)].name),
       created(std::chrono::steady_clock::now()),
       event_log_size_(options.event_log_size),
@@ -118,6 +119,7 @@ json ServerSession::summary() {
   return {{"id", id},
           {"scenario", current_scenario()},
           {"object", object_name},
+          {"physics", physics ? "ode" : "none"},
           {"t_s", s.t_s},
           {"tick", s.tick},
           {"paused", s.paused},
@@ -229,7 +231,7 @@ SessionManager::SessionManager(std::shared_ptr<const Model> model, ManagerOption
 SessionManager::~SessionManager() { stop_all(); }
 
 std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenario, const Params& params,
-                                                      const std::string& object) {
+                                                      const std::string& object, bool physics) {
   const int object_index = model_->object_index(object.empty() ? model_->default_object : object);
   if (object_index < 0) throw std::invalid_argument("object '" + object + "' does not exist in the scene");
   {
@@ -268,7 +270,7 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
       throw AdmissionError(buf);
     }
   }
-  const SessionSetup setup = make_setup(*model_, scenario, params, object_index, 1, 3600.0);
+  const SessionSetup setup = make_setup(*model_, scenario, params, object_index, 1, 3600.0, physics);
   auto data = make_session(*model_, setup, 64);
   std::lock_guard lock(mu_);
   std::string id = std::to_string(next_id_++);

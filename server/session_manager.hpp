@@ -56,6 +56,7 @@ class ServerSession {
   const std::string scenario;  ///< at creation; current_scenario() after resets
   std::string current_scenario();
   const int object;
+  const bool physics;  ///< the ODE world and sensors, else the hand follows the plan exactly
   const std::string object_name;
   const std::chrono::steady_clock::time_point created;
 
@@ -123,7 +124,7 @@ class SessionManager {
   /// Creates and starts a session. Throws std::invalid_argument for a bad scenario/params/object
   /// and AdmissionError when refused.
   std::shared_ptr<ServerSession> create(const std::string& scenario, const engine::Params& params,
-                                        const std::string& object);
+                                        const std::string& object, bool physics = false);
   std::shared_ptr<ServerSession> find(const std::string& id);
   std::vector<std::shared_ptr<ServerSession>> list();
   bool remove(const std::string& id);

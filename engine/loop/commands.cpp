@@ -168,7 +168,7 @@ void apply_command(const Model& model, SessionData& d, const Command& c) {
           Params p = d.setup.params;
           for (std::uint32_t i = 0; i < c.param_count; ++i) set_param(p, fixed_view(c.params[i].key), c.params[i].value);
           const std::string scenario = name.empty() ? d.setup.scenario : std::string(name);
-          d.setup = make_setup(model, scenario, p, d.setup.object, d.setup.seed, d.setup.duration_s);
+          d.setup = make_setup(model, scenario, p, d.setup.object, d.setup.seed, d.setup.duration_s, d.setup.physics);
         }
       } catch (const std::exception&) {
         log_event(d, EventType::LimitHit);  // validated before; keep the old setup

@@ -19,8 +19,8 @@ Snapshot make_snapshot(const Model& model) {
   s.contact_distance_true_m.assign(pads, 0.0);
   s.theta_rad.assign(static_cast<std::size_t>(model.finger_dof_count()), 0.0);
   s.world_T_link.assign(model.robot.links.size(), PoseValues{});
-  s.pad_touching_placeholder.assign(pads, 0);
-  s.pad_force_N_placeholder.assign(pads, 0.0);
+  s.pad_touching.assign(pads, 0);
+  s.pad_force_N.assign(pads, 0.0);
   return s;
 }
 
@@ -43,6 +43,11 @@ void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
     const auto i = static_cast<Eigen::Index>(k);
     s.contact_distance_m[k] = i < d.planner.contacts.distance_m.size() ? d.planner.contacts.distance_m[i] : 0.0;
     s.contact_distance_true_m[k] = i < d.truth_contacts.distance_m.size() ? d.truth_contacts.distance_m[i] : 0.0;
+  }
+  s.pads_provided = d.tactile.size() >= pads && pads > 0;
+  for (std::size_t k = 0; k < pads; ++k) {
+    s.pad_touching[k] = s.pads_provided && d.tactile[k].touching ? 1 : 0;
+    s.pad_force_N[k] = s.pads_provided ? d.tactile[k].force_N : 0.0;
   }
   for (std::size_t i = 0; i < s.theta_rad.size() && static_cast<Eigen::Index>(i) < d.hand.theta_rad.size(); ++i)
     s.theta_rad[i] = d.hand.theta_rad[static_cast<Eigen::Index>(i)];

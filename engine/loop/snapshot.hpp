@@ -41,10 +41,11 @@ struct Snapshot {
   std::vector<double> theta_rad;                ///< finger joints, HandModel::finger_dofs order
   PoseValues world_T_palm, world_T_object_true, world_T_object_estimate, grasp_target;
   std::vector<PoseValues> world_T_link;         ///< every robot link (hand subtree from the planner's FK)
-  /// Pad contact state and normal force: zeros until the physics driver provides them
-  /// (SessionData has no such fields yet).
-  std::vector<std::uint8_t> pad_touching_placeholder;
-  std::vector<double> pad_force_N_placeholder;
+  /// Pad contact state and measured normal force (N), from the tactile sensors of a physical
+  /// session; zeros (and pads_provided false) without physics.
+  std::vector<std::uint8_t> pad_touching;
+  std::vector<double> pad_force_N;
+  bool pads_provided = false;
   bool drag_active = false;
   std::array<double, 3> drag_target_world_m{};
   std::array<double, 3> drag_force_N{};
