@@ -211,3 +211,18 @@ test('admission control refuses beyond --max-sessions with a reason', async () =
   }
   for (const id of ids) await http('DELETE', `${server.api}/sessions/${id}`);
 });
+
+test('a physical session (physics: ode) reports its pads and validates', async () => {
+  const created = await http('POST', `${server.api}/sessions`, { body: { physics: 'ode' } });
+  assert.equal(created.status, 201, created.text);
+  validate(rest('SessionCreated'), created.json);
+  assert.equal(created.json.physics, 'ode');
+  const c = await connect(`${server.ws}/sessions/${created.json.id}/ws`);
+  await c.request({ op: 'subscribe', id: 1, topics: ['telemetry'], rate_hz: 30 });
+  const t = await c.wait((m) => m.op === 'telemetry' && m.t_s > 0.5, 5000, 'telemetry after 0.5 s');
+  validate(wsSchema('Telemetry'), t);
+  assert.equal(t.pads.provided, true);
+  assert.equal(t.pads.force_N.length, c.messages[0].scene.pads.length);
+  await c.close();
+  await http('DELETE', `${server.api}/sessions/${created.json.id}`);
+});
