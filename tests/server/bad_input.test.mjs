@@ -177,10 +177,11 @@ test('WS: unknown session, bad path and foreign Origin are refused at the upgrad
 });
 
 test('after all that, the server is up and the witness session ran undisturbed', async () => {
+  await sleep(1000);  // the witness keeps running well past the bad inputs
   const h = await http('GET', `${server.api}/health`);
   assert.equal(h.status, 200);
   const frames = witnessClient.of('telemetry');
-  assert.ok(frames.length > 10);
+  assert.ok(frames.length > 10, `${frames.length} witness frames`);
   assert.ok(frames.every((f) => !f.paused));
   const last = frames[frames.length - 1];
   const elapsed = (Date.now() - witnessStart) / 1000;
