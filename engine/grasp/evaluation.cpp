@@ -94,7 +94,8 @@ void grasp_maps(const ContactState& contacts, const Vec3& object_origin_world_m,
     const Vec3 r = contacts.object_point_world_m.col(k) - object_origin_world_m;
     ws.W.block<3, 1>(0, k) = n;
     ws.W.block<3, 1>(3, k) = r.cross(n) / rho_m;
-    ws.K.col(k).noalias() = contacts.pad_jacobian.middleRows<3>(3 * k).transpose() * n / finger_length_m;
+    const Vec3 n_per_length = n / finger_length_m;  // scaled first: the product then needs no temporary
+    ws.K.col(k).noalias() = contacts.pad_jacobian.middleRows<3>(3 * k).transpose() * n_per_length;
   }
 }
 

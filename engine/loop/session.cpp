@@ -58,6 +58,7 @@ struct PhysicsData {
   Eigen::VectorXd gravity_ff;
   Pose measured_palm_previous;
   Vec6 palm_motion = Vec6::Zero();  ///< measured palm displacement of the last tick (at the palm origin)
+  HandConfiguration at_measured_palm;  ///< planner scratch: measured palm, commanded fingers
   Pose prior_world_T_object;    ///< what is believed before the first camera frame
   std::vector<bool> was_touching;
   double touching_since_s = -1.0;
@@ -82,6 +83,7 @@ void apply_physics_setup(const Model& model, SessionData& d) {
     resize_kinematics(model.robot, p.measured_kin);
     resize_arm_ik(model, p.ik);
     init_tactile_scratch(model, p.tactile_scratch);
+    p.at_measured_palm.theta_rad.setZero(model.finger_dof_count());
     p.gravity_ff.setZero(model.robot.dof_count());
     p.was_touching.assign(static_cast<size_t>(model.pad_count()), false);
     d.tactile.assign(static_cast<size_t>(model.pad_count()), TactileReading{});
@@ -460,7 +462,26 @@ void step_session(const Model& model, SessionData& d) {
     const Vec3 palm = d.hand.world_T_palm.translation_m;
     for (int i = 0; i < m_theta; ++i) row[11 + m_c + i] = d.hand.theta_rad[i];
     for (int i = 0; i < 3; ++i) row[11 + m_c + m_theta + i] = palm[i];
-    d.last_step = plan_step(model, p, object, target, dc, d.hand, d.planner);
+    const bool in_hand = phys && (d.phase == GraspPhase::Held || d.phase == GraspPhase::Lifting ||
+                                  d.phase == GraspPhase::Carrying);
+    if (!in_hand) {
+      d.last_step = plan_step(model, p, object, target, dc, d.hand, d.planner);
+    } else {
+      // Object in the hand: plan where the palm really is, so the arm's tracking lag does not
+      // show up as contact distance; the step is added to the command, which stays close.
+      HandConfiguration& q = phys->at_measured_palm;
+      q.world_T_palm = phys->measured_kin.world_T_link[model.hand.palm_link];
+      q.theta_rad = d.hand.theta_rad;
+      const Pose before = q.world_T_palm;
+      d.last_step = plan_step(model, p, object, target, dc, q, d.planner);
+      d.hand.world_T_palm = displace(d.hand.world_T_palm, twist_between(before, q.world_T_palm));
+      d.hand.theta_rad = q.theta_rad;
+      Vec6 lead = twist_between(q.world_T_palm, d.hand.world_T_palm);
+      const double lead_m = lead.head<3>().norm(), lead_rad = lead.tail<3>().norm();
+      if (lead_m > 0.02) lead.head<3>() *= 0.02 / lead_m;
+      if (lead_rad > 0.2) lead.tail<3>() *= 0.2 / lead_rad;
+      d.hand.world_T_palm = displace(q.world_T_palm, lead);
+    }
   });
   timed(d, kStageCommand, [&] {
     if (!phys) {
