@@ -148,24 +148,31 @@ void apply_setup(const Model& model, SessionData& d) {
   d.grasp_target = grasp_target_pose(d.world_T_object_belief, 0.0, d.virtual_object);
 }
 
+/// Hands every disturbance due this tick to `apply` (impulses once, forces while they last),
+/// books the total as disturbance_force_N, and forgets the finished ones.
+template <class F>
+void consume_disturbances(SessionData& d, double dt, F&& apply) {
+  d.disturbance_force_N.setZero();
+  for (std::size_t i = 0; i < d.disturbance_count;) {
+    const Disturbance& dist = d.disturbances[i];
+    if (dist.impulse || d.t_s < dist.until_s) {
+      apply(dist);
+      d.disturbance_force_N += dist.impulse ? Vec3(dist.vector / dt) : dist.vector;
+    }
+    if (dist.impulse || d.t_s >= dist.until_s) d.disturbances[i] = d.disturbances[--d.disturbance_count];
+    else ++i;
+  }
+}
+
 /// Without physics, disturbances move the object as a point mass with strong damping (10 1/s),
 /// and the drag spring pulls it like in the world; the hand does not push it.
 void step_object_without_physics(const ObjectModel& object, const Params& p, SessionData& d) {
   const double dt = p.dt_s;
   Vec3 force = Vec3::Zero();
-  d.disturbance_force_N.setZero();
-  for (std::size_t i = 0; i < d.disturbance_count;) {
-    Disturbance& dist = d.disturbances[i];
-    if (dist.impulse) {
-      d.object_velocity_m_s += dist.vector / object.mass_kg;
-      d.disturbance_force_N += dist.vector / dt;
-    } else if (d.t_s < dist.until_s) {
-      force += dist.vector;
-      d.disturbance_force_N += dist.vector;
-    }
-    if (dist.impulse || d.t_s >= dist.until_s) d.disturbances[i] = d.disturbances[--d.disturbance_count];
-    else ++i;
-  }
+  consume_disturbances(d, dt, [&](const Disturbance& dist) {
+    if (dist.impulse) d.object_velocity_m_s += dist.vector / object.mass_kg;
+    else force += dist.vector;
+  });
   if (d.drag.active) {
     const Vec3 grab = d.world_T_object_true * d.drag.grab_point_object_m;
     d.drag.applied_force_N = drag_force(p, object.mass_kg, grab, d.object_velocity_m_s, d.drag.target_world_m);
@@ -184,19 +191,10 @@ void step_object_without_physics(const ObjectModel& object, const Params& p, Ses
 void apply_disturbances_to_world(const ObjectModel& object, const Params& p, SessionData& d) {
   World& world = *d.physics->world;
   const WorldState& st = d.physics->state;
-  d.disturbance_force_N.setZero();
-  for (std::size_t i = 0; i < d.disturbance_count;) {
-    Disturbance& dist = d.disturbances[i];
-    if (dist.impulse) {
-      world.add_object_impulse(dist.vector, dist.point_world_m);
-      d.disturbance_force_N += dist.vector / p.dt_s;
-    } else if (d.t_s < dist.until_s) {
-      world.add_object_force(dist.vector, dist.point_world_m);
-      d.disturbance_force_N += dist.vector;
-    }
-    if (dist.impulse || d.t_s >= dist.until_s) d.disturbances[i] = d.disturbances[--d.disturbance_count];
-    else ++i;
-  }
+  consume_disturbances(d, p.dt_s, [&](const Disturbance& dist) {
+    if (dist.impulse) world.add_object_impulse(dist.vector, dist.point_world_m);
+    else world.add_object_force(dist.vector, dist.point_world_m);
+  });
   if (d.drag.active) {
     const Vec3 grab = st.world_T_object * d.drag.grab_point_object_m;
     const Vec3 grab_velocity = st.object_twist.head<3>() + st.object_twist.tail<3>().cross(grab - st.world_T_object.translation_m);

@@ -36,16 +36,6 @@ Scene curled_scene(std::mt19937& rng) {
   return s;
 }
 
-Eigen::VectorXd distances(const Model& m, const HandConfiguration& q, const ObjectModel& object, const Pose& world_T_object) {
-  KinematicsData kin;
-  resize_kinematics(m.robot, kin);
-  ContactState c;
-  resize_contacts(m, c);
-  hand_forward_kinematics(m, q.world_T_palm, q.theta_rad, kin);
-  compute_contacts(m, kin, object, world_T_object, c);
-  return c.distance_m;
-}
-
 ContactState contacts_at(const Model& m, const HandConfiguration& q, const ObjectModel& object, const Pose& world_T_object) {
   KinematicsData kin;
   resize_kinematics(m.robot, kin);
@@ -54,6 +44,10 @@ ContactState contacts_at(const Model& m, const HandConfiguration& q, const Objec
   hand_forward_kinematics(m, q.world_T_palm, q.theta_rad, kin);
   compute_contacts(m, kin, object, world_T_object, c);
   return c;
+}
+
+Eigen::VectorXd distances(const Model& m, const HandConfiguration& q, const ObjectModel& object, const Pose& world_T_object) {
+  return contacts_at(m, q, object, world_T_object).distance_m;
 }
 
 HandConfiguration moved(const HandConfiguration& q, const Eigen::VectorXd& dtheta, const Vec6& dpalm, double t) {
