@@ -49,4 +49,7 @@ COPY --from=build /opt/graspd/assets /opt/graspd/assets
 WORKDIR /opt/graspd
 USER graspd
 ENTRYPOINT ["graspd"]
-CMD ["run", "--scenario", "fig12", "--physics", "none", "--duration", "6", "--csv", "/tmp/fig12.csv", "--summary", "/tmp/fig12.json"]
+# The server on all interfaces: graspd refuses a non-loopback address without a token, so run
+# the image with `-e GRASPD_TOKEN=...` (control needs it; watchers may connect read-only).
+EXPOSE 8080
+CMD ["serve", "--host", "0.0.0.0", "--port", "8080"]

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the main job: the fig12 scenario, headless.
-# With arguments, runs `graspd ARGS...` instead, e.g. `bash scripts/run.sh scenarios`.
+# Installs what is missing, builds, and runs the main job: the fig12 scenario headless (its CSV
+# and summary), then `graspd serve` with the default scene on 127.0.0.1 (prints the URL; Ctrl+C
+# stops it). With arguments, runs `graspd ARGS...` instead, e.g. `bash scripts/run.sh scenarios`.
+# GRASPD_SERVE=0 skips the server; GRASPD_PORT picks its port (default 8080).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,3 +21,10 @@ mkdir -p "$OUT_DIR"
   --csv "$OUT_DIR/fig12.csv" --summary "$OUT_DIR/fig12.json"
 echo "run: time series (CSV): $OUT_DIR/fig12.csv"
 echo "run: summary (JSON):    $OUT_DIR/fig12.json"
+
+if [[ "${GRASPD_SERVE:-1}" != "0" ]]; then
+  echo "run: starting graspd serve (the REST and WebSocket API under /api/v1; Ctrl+C stops it)"
+  WEB_ARGS=()
+  [[ -d web/dist ]] && WEB_ARGS=(--web web/dist)
+  exec "$GRASPD" serve --host 127.0.0.1 --port "${GRASPD_PORT:-8080}" "${WEB_ARGS[@]}"
+fi
