@@ -132,7 +132,6 @@ void apply_setup(const Model& model, SessionData& d) {
   d.world_T_object_true = s.world_T_object;
   d.belief_offset_m.setZero();
   d.world_T_object_belief = s.world_T_object;
-  d.previous_belief = s.world_T_object;
   d.planner.pending_object_twist.setZero();
   d.planner.distance_target_m.setZero();
   d.virtual_object = VirtualObject{};
@@ -374,7 +373,6 @@ void step_session(const Model& model, SessionData& d) {
     forward_kinematics(model.robot, model.world_T_robot_base, d.joint_position_measured_rad, phys->measured_kin);
   });
   timed(d, kStageEstimate, [&] {
-    d.previous_belief = d.world_T_object_belief;
     if (!phys) {
       d.world_T_object_belief = d.world_T_object_true;
       d.world_T_object_belief.translation_m += d.belief_offset_m;

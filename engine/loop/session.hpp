@@ -93,7 +93,6 @@ struct Disturbance {
   bool impulse = false;
   Vec3 vector = Vec3::Zero();           ///< N for a force, N s for an impulse
   Vec3 point_world_m = Vec3::Zero();    ///< where it acts
-  Vec3 torque_Nm = Vec3::Zero();        ///< extra torque (forces only)
   double until_s = 0.0;                 ///< forces: applied while t < until_s
 };
 inline constexpr std::size_t kMaxDisturbances = 16;
@@ -125,7 +124,6 @@ struct SessionData {
   HandConfiguration hand;
   Pose world_T_object_true;
   Pose world_T_object_belief;   ///< the estimate the planner acts on
-  Pose previous_belief;
   Pose grasp_target;            ///< what the planner grasps (virtual copy or belief)
   Vec3 belief_offset_m = Vec3::Zero();
   VirtualObject virtual_object;
