@@ -100,15 +100,22 @@ void grasp_gradient(const Model& model, const Params& params, const HandConfigur
       Vec6 dq = Vec6::Zero();
       dq[i] = side == 0 ? h : -h;
       const Vec6 twist = palm_twist_from_q(dq, params.length_scale_m);
-      const Mat3 R = so3_exp(twist.tail<3>());
       data.probe_contacts = data.base_contacts;
-      data.probe_contacts.palm_normal_world = R * data.base_contacts.palm_normal_world;
-      for (int k = 0; k < m_c; ++k) {
-        data.probe_contacts.pad_point_world_m.col(k) =
-            R * (data.base_contacts.pad_point_world_m.col(k) - palm) + palm + twist.head<3>();
-        data.probe_contacts.pad_normal_world.col(k) = R * data.base_contacts.pad_normal_world.col(k);
-        data.probe_contacts.pad_jacobian.middleRows<3>(3 * k).noalias() = R * data.base_contacts.pad_jacobian.middleRows<3>(3 * k);
-        update_object_contact(object, world_T_object, k, data.probe_contacts);
+      if (i < 3) {  // a translation moves the pads; normals and Jacobians stay
+        for (int k = 0; k < m_c; ++k) {
+          data.probe_contacts.pad_point_world_m.col(k) += twist.head<3>();
+          update_object_contact(object, world_T_object, k, data.probe_contacts);
+        }
+      } else {
+        const Mat3 R = so3_exp(twist.tail<3>());
+        data.probe_contacts.palm_normal_world = R * data.base_contacts.palm_normal_world;
+        for (int k = 0; k < m_c; ++k) {
+          data.probe_contacts.pad_point_world_m.col(k) = R * (data.base_contacts.pad_point_world_m.col(k) - palm) + palm;
+          data.probe_contacts.pad_normal_world.col(k) = R * data.base_contacts.pad_normal_world.col(k);
+          data.probe_contacts.pad_jacobian.middleRows<3>(3 * k).noalias() =
+              R * data.base_contacts.pad_jacobian.middleRows<3>(3 * k);
+          update_object_contact(object, world_T_object, k, data.probe_contacts);
+        }
       }
       eps[side] = eps_of_probe(q.theta_rad);
     }

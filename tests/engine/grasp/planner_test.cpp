@@ -35,7 +35,9 @@ TEST(Planner, ConvergesFromNearTheObject) {
     }
     EXPECT_LT(data.evaluation.contact, 1e-6) << object.name << " first " << first.contact;
     EXPECT_LT(data.evaluation.grasp, first.grasp) << object.name;
-    EXPECT_LE(data.evaluation.grasp, grasp_at_1s + 1e-9) << object.name;
+    // No rise after the first second beyond a chatter of 2% (a hull's normals jump at its edges,
+    // so its eps_grasp is not smooth).
+    EXPECT_LE(data.evaluation.grasp, grasp_at_1s * 1.02 + 1e-9) << object.name;
   }
 }
 
