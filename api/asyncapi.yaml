@@ -168,6 +168,7 @@ components:
                         link_T_geometry: {$ref: 'openapi.yaml#/components/schemas/Pose'}
                         mesh_file: {type: string}
                         mesh_scale: {$ref: '#/components/schemas/Vec3'}
+                        mesh_url: {type: string, description: 'GET it for the mesh file (the format of its extension)'}
             joints:
               type: array
               items:
@@ -194,6 +195,7 @@ components:
               mass_kg: {type: number}
               color: {type: string}
               in_session: {type: boolean}
+              mesh_url: {type: string, description: 'for mesh objects: GET it for the source mesh file'}
         object: {type: string}
         table:
           type: object

@@ -26,6 +26,25 @@ paths:
       operationId: listParams
       responses:
         '200': {description: Every parameter with its default, unit and range., content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
+  /meshes/objects/{name}:
+    get:
+      operationId: getObjectMesh
+      description: The source mesh file of a mesh object (hello's objects[].mesh_url).
+      parameters:
+        - {name: name, in: path, required: true, schema: {type: string, pattern: '^[A-Za-z0-9_.-]{1,128}$'}}
+      responses:
+        '200': {description: 'The file, typed by its format (model/obj, model/stl, model/gltf+json, application/octet-stream for PLY).', content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
+        '404': {$ref: '#/components/responses/Error'}
+  /meshes/links/{link}/{visual}:
+    get:
+      operationId: getLinkMesh
+      description: The mesh file of a URDF mesh visual (hello's links[].visuals[].mesh_url).
+      parameters:
+        - {name: link, in: path, required: true, schema: {type: integer, minimum: 0}}
+        - {name: visual, in: path, required: true, schema: {type: integer, minimum: 0}}
+      responses:
+        '200': {description: The file, typed by its format., content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
+        '404': {$ref: '#/components/responses/Error'}
   /sessions:
     get:
       operationId: listSessions

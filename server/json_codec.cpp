@@ -408,6 +408,7 @@ json scene_json(const Model& model, int object) {
       if (!g.mesh_path.empty()) {
         v["mesh_file"] = std::filesystem::path(g.mesh_path).filename().string();
         v["mesh_scale"] = vec_json(g.mesh_scale);
+        v["mesh_url"] = "/api/v1/meshes/links/" + std::to_string(links.size()) + "/" + std::to_string(visuals.size());
       }
       visuals.push_back(v);
     }
@@ -435,8 +436,10 @@ json scene_json(const Model& model, int object) {
       shape["render_vertices_m"] = v;
       shape["render_triangles"] = t;
     }
-    objects.push_back({{"name", o.name}, {"shape", shape}, {"mass_kg", o.mass_kg}, {"color", o.color},
-                       {"in_session", static_cast<int>(i) == object}});
+    json entry = {{"name", o.name}, {"shape", shape}, {"mass_kg", o.mass_kg}, {"color", o.color},
+                  {"in_session", static_cast<int>(i) == object}};
+    if (!o.mesh_path.empty()) entry["mesh_url"] = "/api/v1/meshes/objects/" + o.name;
+    objects.push_back(entry);
   }
   json pads = json::array();
   for (const PadModel& p : model.hand.pads)

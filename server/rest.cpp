@@ -2,6 +2,10 @@
 
 #include <cmath>
 #include <regex>
+#include <iterator>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
 
 #include "engine/scenario/scenario.hpp"
 #include "server/ws.hpp"
@@ -61,6 +65,26 @@ std::pair<std::string, bool> bearer_token(const StringRequest& req) {
 StringResponse error_response(const StringRequest& req, unsigned status, const std::string& code,
                               const std::string& message) {
   return json_response(req, status, error_json({code, message}));
+}
+
+/// A mesh file the model loaded, with the MIME type of its format (at most 16 MiB).
+StringResponse mesh_file_response(const StringRequest& req, const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return error_response(req, 404, "not_found", "the mesh file is no longer readable");
+  std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (body.size() > (16u << 20)) return error_response(req, 413, "too_large", "the mesh file is larger than 16 MiB");
+  std::string ext = std::filesystem::path(file).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const char* type = ext == ".obj" ? "model/obj" : ext == ".stl" ? "model/stl" : ext == ".gltf" ? "model/gltf+json"
+                   : ext == ".glb" ? "model/gltf-binary" : "application/octet-stream";
+  StringResponse res{http::status::ok, req.version()};
+  res.set(http::field::server, "graspd");
+  res.set(http::field::content_type, type);
+  res.set(http::field::cache_control, "max-age=3600");
+  res.keep_alive(req.keep_alive());
+  res.body() = std::move(body);
+  res.prepare_payload();
+  return res;
 }
 
 StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
@@ -170,6 +194,27 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     } catch (const std::exception& e) {
       return error_response(req, 400, "bad_request", e.what());
     }
+  }
+  // Mesh files the model names (object meshes, URDF mesh visuals): served by name, never by path.
+  static const std::regex object_mesh_re(R"(^/meshes/objects/([A-Za-z0-9_.-]{1,128})$)");
+  static const std::regex link_mesh_re(R"(^/meshes/links/([0-9]{1,6})/([0-9]{1,6})$)");
+  std::smatch mesh_match;
+  const bool object_mesh = std::regex_match(p, mesh_match, object_mesh_re);
+  if (object_mesh || std::regex_match(p, mesh_match, link_mesh_re)) {
+    if (method != http::verb::get) return error_response(req, 405, "method_not_allowed", "use GET");
+    const engine::Model& model = mgr.model();
+    std::string file;
+    if (object_mesh) {
+      const int i = model.object_index(mesh_match[1].str());
+      if (i >= 0) file = model.objects[static_cast<std::size_t>(i)].mesh_path;
+      if (file.empty()) return error_response(req, 404, "not_found", "no mesh object '" + mesh_match[1].str() + "'");
+    } else {
+      const std::size_t link = std::stoul(mesh_match[1].str()), visual = std::stoul(mesh_match[2].str());
+      if (link < model.robot.links.size() && visual < model.robot.links[link].visuals.size())
+        file = model.robot.links[link].visuals[visual].mesh_path;
+      if (file.empty()) return error_response(req, 404, "not_found", "link " + mesh_match[1].str() + " has no mesh visual " + mesh_match[2].str());
+    }
+    return mesh_file_response(req, file);
   }
   static const std::regex session_re(R"(^/sessions/([^/]*)(/commands|/telemetry)?$)");
   std::smatch m;
