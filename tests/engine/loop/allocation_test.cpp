@@ -1,69 +1,30 @@
-// The 1 kHz loop allocates nothing after warm-up: count every operator new over 1000 ticks.
+// The 1 kHz loop allocates nothing after warm-up: count operator new and malloc over 1000 ticks.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
+#include <vector>
 
 #include "engine/scenario/scenario.hpp"
+#include "support/allocation_counter.hpp"
 #include "support/test_support.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (void* p = std::malloc(size ? size : 1)) return p;  // counted in malloc
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-
-// Eigen and ODE allocate with malloc, not operator new: count malloc itself (glibc).
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void __libc_free(void*);
-void* malloc(std::size_t size) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void free(void* p) noexcept { __libc_free(p); }
-}
 
 namespace graspd::engine {
 namespace {
 
 long allocations_over(const Model& model, SessionData& session, int ticks) {
-  g_allocations = 0;
-  g_counting = true;
-  for (int i = 0; i < ticks; ++i) step_session(model, session);
-  g_counting = false;
-  return g_allocations.load();
+  const test::Counts c = test::count_allocations([&] {
+    for (int i = 0; i < ticks; ++i) step_session(model, session);
+  });
+  return c.news + c.mallocs;
 }
 
 TEST(Allocation, TheCounterSeesHeapAndEigenAllocations) {
-  g_allocations = 0;
-  g_counting = true;
-  auto* v = new std::vector<int>(100);
-  Eigen::MatrixXd a = Eigen::MatrixXd::Random(5, 5);
-  Eigen::MatrixXd b = a * a;  // a dynamic temporary
-  g_counting = false;
-  delete v;
-  EXPECT_GE(g_allocations.load(), 4) << b(0, 0);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Random(5, 5), b;
+  const test::Counts c = test::count_allocations([&] {
+    auto* v = new std::vector<int>(100);
+    b = a * a;  // a dynamic temporary
+    delete v;
+  });
+  EXPECT_GE(c.news + c.mallocs, 4) << b(0, 0);
 }
 
 TEST(Allocation, HeadlessTicksAllocateNothingAfterWarmUp) {
