@@ -31,8 +31,12 @@ find_path(QHULL_INCLUDE libqhull_r/libqhull_r.h REQUIRED)
 # Where the assets live, for the binaries run from the build tree.
 set(GRASPD_ASSET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/assets")
 
+# Driver plugins (shared libraries) land here; graspd looks here by default (--plugin-dir adds more).
+set(GRASPD_PLUGIN_OUTPUT_DIR "${CMAKE_BINARY_DIR}/plugins")
+
 add_subdirectory(engine)
 add_subdirectory(server)
+add_subdirectory(plugins)
 
 if(GRASPD_BUILD_TESTS)
   enable_testing()

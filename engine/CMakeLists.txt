@@ -21,7 +21,15 @@ graspd_engine_part(world DEPS graspd_kinematics PRIVATE_LIBS PkgConfig::ODE)
 graspd_engine_part(grasp DEPS graspd_kinematics)
 graspd_engine_part(control DEPS graspd_kinematics)
 graspd_engine_part(sensors DEPS graspd_grasp)
-graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_sensors graspd_world)
+# Drivers: the interface, the simulation driver and the plugin loader (Boost.DLL, header-only
+# with std::filesystem; dlopen comes from libdl).
+graspd_engine_part(driver DEPS graspd_world graspd_sensors graspd_control nlohmann_json::nlohmann_json
+                   PRIVATE_LIBS ${CMAKE_DL_LIBS})
+target_compile_definitions(graspd_driver PRIVATE BOOST_DLL_USE_STD_FS
+  GRASPD_BUILD_PLUGIN_DIR="${GRASPD_PLUGIN_OUTPUT_DIR}"
+  GRASPD_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/lib/graspd/plugins")
+graspd_engine_part(safety DEPS graspd_driver)
+graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_sensors graspd_world graspd_safety)
 graspd_engine_part(scenario DEPS graspd_loop)
 # The loop's runner owns a thread; its reset command builds setups with the scenario part (a
 # cycle of two static libraries, which CMake links by repeating them).

@@ -23,3 +23,19 @@ foreach(part_dir ${GRASPD_TEST_PARTS})
   endif()
 endforeach()
 include(${CMAKE_CURRENT_SOURCE_DIR}/server.cmake)
+
+# Test driver plugins (tests/engine/driver/plugins): a good one and two broken ones, in a folder
+# of their own that the driver tests configure as their plugin folder.
+set(GRASPD_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
+foreach(plugin echo wrong_version missing_symbol)
+  add_library(graspd_driver_test_${plugin} MODULE ${CMAKE_CURRENT_SOURCE_DIR}/engine/driver/plugins/${plugin}_plugin.cpp)
+  target_include_directories(graspd_driver_test_${plugin} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(graspd_driver_test_${plugin} PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+  set_target_properties(graspd_driver_test_${plugin} PROPERTIES PREFIX "lib" OUTPUT_NAME graspd_driver_test_${plugin}
+    LIBRARY_OUTPUT_DIRECTORY ${GRASPD_TEST_PLUGIN_DIR})
+endforeach()
+if(TARGET engine_driver_test)
+  add_dependencies(engine_driver_test graspd_driver_test_echo graspd_driver_test_wrong_version graspd_driver_test_missing_symbol)
+  target_compile_definitions(engine_driver_test PRIVATE GRASPD_TEST_PLUGIN_DIR="${GRASPD_TEST_PLUGIN_DIR}")
+endif()
+
