@@ -216,6 +216,10 @@ struct World::Impl {
   dWorldID world = nullptr;
   dSpaceID space = nullptr;
   dJointGroupID contact_group = nullptr;
+  /// This world's own (self-threaded) stepping implementation: without one, every world steps on
+  /// ODE's one process-wide default, whose job list is not safe for worlds stepped on two threads
+  /// at once (two physical sessions aborted in ReleaseAJob).
+  dThreadingImplementationID threading = nullptr;
   std::thread::id stepping_thread;
 
   std::vector<Body> bodies;            ///< robot bodies; bodies[0] carries the root
@@ -253,6 +257,7 @@ struct World::Impl {
     for (auto& mesh : meshes)
       if (mesh->data) dGeomTriMeshDataDestroy(mesh->data);
     if (world) dWorldDestroy(world);  // destroys bodies and joints
+    if (threading) dThreadingFreeImplementation(threading);
   }
 
   void build(std::shared_ptr<const Model> m, int object_index, const Params& p) {
@@ -263,6 +268,8 @@ struct World::Impl {
     stepping_thread = std::this_thread::get_id();
 
     world = dWorldCreate();
+    threading = dThreadingAllocateSelfThreadedImplementation();
+    dWorldSetStepThreadingImplementation(world, dThreadingImplementationGetFunctions(threading), threading);
     space = dSimpleSpaceCreate(nullptr);
     contact_group = dJointGroupCreate(0);
     dWorldStepReserveInfo reserve{};
