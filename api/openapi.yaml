@@ -309,8 +309,9 @@ components:
               properties: {rows: {type: integer}, capacity_rows: {type: integer}, total_rows: {type: integer}}
             publish_latency_us:
               type: object
+              description: 'Telemetry latency (us): p50/p99 from the loop filling the snapshot to the socket write; pickup_p50/pickup_p99 from the publisher taking the snapshot to the socket write.'
               required: [count, p50, p99]
-              properties: {count: {type: integer}, p50: {type: number}, p99: {type: number}}
+              properties: {count: {type: integer}, p50: {type: number}, p99: {type: number}, pickup_p50: {type: number}, pickup_p99: {type: number}}
             rows_dropped: {type: integer}
             events_dropped: {type: integer}
             recent_events: {type: array, items: {$ref: '#/components/schemas/Event'}}

@@ -2,7 +2,7 @@
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 add_library(graspd_server STATIC
-  server.cpp session_manager.cpp rest.cpp ws.cpp static_files.cpp json_codec.cpp)
+  server.cpp session_manager.cpp rest.cpp ws.cpp static_files.cpp json_codec.cpp bench_rt.cpp)
 target_include_directories(graspd_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(graspd_server PUBLIC graspd_engine Boost::boost Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(graspd_server PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_NO_DEPRECATED)

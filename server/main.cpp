@@ -10,6 +10,7 @@
 
 #include "engine/loop/runner.hpp"
 #include "engine/scenario/scenario.hpp"
+#include "server/bench_rt.hpp"
 #include "server/server.hpp"
 
 namespace {
@@ -154,10 +155,32 @@ int main(int argc, char** argv) {
                         "seconds of 1 kHz telemetry kept per session")
       ->capture_default_str();
   serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
+  serve_cmd->add_option("--capacity", serve_o.capacity_file,
+                        "a `graspd bench-rt --find-max --json FILE` result: admit at most its max_sessions")
+      ->check(CLI::ExistingFile);
+
+  // bench-rt: N paced sessions side by side (server/bench_rt.hpp).
+  graspd::server::BenchRtCommand bench_o;
+  std::string bench_config;
+  auto* bench_cmd = app.add_subcommand("bench-rt", "run N paced 1 kHz sessions side by side and report their timing");
+  bench_cmd->add_option("--sessions", bench_o.run.sessions, "sessions side by side")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  bench_cmd->add_option("--duration", bench_o.run.duration_s, "wall time of each run (s)")->capture_default_str()
+      ->check(CLI::Range(0.5, 3600.0));
+  bench_cmd->add_option("--scenario", bench_o.run.scenario, "lift or hold (any scenario works)")->capture_default_str();
+  bench_cmd->add_flag("--find-max", bench_o.find_max,
+                      "search the largest N with < 0.2% missed ticks and no run of more than 5 in every session");
+  bench_cmd->add_option("--max", bench_o.max_limit, "largest N --find-max tries")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  bench_cmd->add_flag("--realtime", bench_o.run.realtime, "try SCHED_FIFO and mlockall for the loops");
+  bench_cmd->add_option("--json", bench_o.json_path, "write the figures as JSON ('-': stdout)");
+  bench_cmd->add_option("--config", bench_config, "scene configuration (default: assets/config/default.json)");
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (run_cmd->parsed()) return run(o);
+    if (bench_cmd->parsed())
+      return graspd::server::bench_rt(load_model(bench_config.empty() ? default_config_path() : bench_config), bench_o);
     if (serve_cmd->parsed()) {
       if (serve_token.empty())
         if (const char* env = std::getenv("GRASPD_TOKEN")) serve_token = env;

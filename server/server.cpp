@@ -269,6 +269,19 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
         std::chrono::duration<double>(1.0 / ctx_.config.publish_rate_hz));
     const auto now = std::chrono::steady_clock::now();
     if (next_ < now) next_ = now;
+    // Wake just after a loop tick of the session with the most telemetry clients has published
+    // (its loop publishes every 1 ms from loop_phase_wall_ns_ on): its frames then carry a
+    // snapshot a fraction of a millisecond old instead of up to a whole period.
+    if (loop_phase_wall_ns_ > 0) {
+      constexpr std::int64_t kLoopPeriodNs = 1000000, kAfterPublishNs = 150000;
+      const std::int64_t at = std::chrono::duration_cast<std::chrono::nanoseconds>(next_.time_since_epoch()).count();
+      const std::int64_t offset = ((at - loop_phase_wall_ns_ - kAfterPublishNs) % kLoopPeriodNs + kLoopPeriodNs) % kLoopPeriodNs;
+      // To the nearest such instant (the mean publish rate stays), never into the past.
+      if (offset > kLoopPeriodNs / 2 || next_ - std::chrono::nanoseconds(offset) < now)
+        next_ += std::chrono::nanoseconds(kLoopPeriodNs - offset);
+      else
+        next_ -= std::chrono::nanoseconds(offset);
+    }
     timer_.expires_at(next_);
     timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || self->stopped_) return;
@@ -283,12 +296,14 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
       next_expiry_s_ = now_s + 1.0;
       ctx_.sessions.expire_idle();
     }
+    std::size_t phase_clients = 0;
+    std::int64_t phase_wall_ns = 0;
     for (const auto& s : ctx_.sessions.list()) {
       const auto events = s->pump();
       const auto clients = s->clients();
       if (clients.empty()) continue;
       Frame telemetry, timing;
-      std::int64_t wall_ns = 0;
+      std::int64_t wall_ns = 0, pickup_ns = 0;
       std::vector<Frame> event_frames;
       for (const auto& [seq, e] : events) {
         json j = event_json(e, seq);
@@ -304,10 +319,12 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
           c->next_telemetry_s = std::max(c->next_telemetry_s + 1.0 / rate, now_s - 0.5 / rate);
           if (!telemetry) {
             if (!snap) snap = s->latest();
+            pickup_ns = ServerSession::now_ns();
             telemetry = std::make_shared<const std::string>(telemetry_frame(*s->model, *snap, ++s->telemetry_seq));
             wall_ns = snap->wall_ns;
+            if (clients.size() >= phase_clients) phase_clients = clients.size(), phase_wall_ns = wall_ns;
           }
-          c->offer_telemetry(telemetry, wall_ns);
+          c->offer_telemetry(telemetry, wall_ns, pickup_ns);
         }
         const double trate = c->timing_rate_hz.load();
         if (trate > 0 && now_s >= c->next_timing_s) {
@@ -327,6 +344,7 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
         }
       }
     }
+    loop_phase_wall_ns_ = phase_wall_ns;
   }
 
   net::steady_timer timer_;
@@ -334,6 +352,7 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
   std::chrono::steady_clock::time_point next_;
   double next_expiry_s_ = 0;
   bool stopped_ = false;
+  std::int64_t loop_phase_wall_ns_ = 0;  ///< wall_ns of a recent snapshot (steady clock), 0: none
 };
 
 }  // namespace
@@ -347,6 +366,8 @@ int serve(ServeOptions o) {
   }
   auto model = engine::load_model(o.scene_config.empty() ? engine::default_config_path() : o.scene_config);
   for (const auto& w : model->warnings) std::cerr << "warning: " << w << '\n';
+
+  configure_admission(*model, o.capacity_file, c.manager);
 
   // The context outlives the io_context: handlers destroyed with the io_context still use it.
   auto ctx = std::make_unique<ServerContext>(c, model);

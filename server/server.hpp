@@ -12,6 +12,7 @@ namespace graspd::server {
 struct ServeOptions {
   ServerConfig config;
   std::string scene_config;  ///< scene configuration file (default: assets/config/default.json)
+  std::string capacity_file;  ///< a bench-rt --find-max JSON: its max_sessions caps admission
 };
 
 /// Runs the server until SIGINT/SIGTERM. Returns the process exit code. Prints the URL.

@@ -1,10 +1,13 @@
 #include "server/session_manager.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <sstream>
 #include <thread>
 
 #include "engine/scenario/scenario.hpp"
+#include "server/bench_rt.hpp"
 
 namespace graspd::server {
 
@@ -143,7 +146,9 @@ json ServerSession::inspect() {
   }
   j["publish_latency_us"] = {{"count", publish_latency.count()},
                              {"p50", publish_latency.quantile_us(0.5)},
-                             {"p99", publish_latency.quantile_us(0.99)}};
+                             {"p99", publish_latency.quantile_us(0.99)},
+                             {"pickup_p50", pickup_latency.quantile_us(0.5)},
+                             {"pickup_p99", pickup_latency.quantile_us(0.99)}};
   j["rows_dropped"] = runner_->rows_dropped();
   j["events_dropped"] = runner_->events_dropped();
   j["recent_events"] = recent_events(50);
@@ -239,20 +244,28 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
     if (sessions_.size() >= options_.max_sessions)
       throw AdmissionError("the server runs " + std::to_string(sessions_.size()) + " sessions, the maximum (--max-sessions " +
                            std::to_string(options_.max_sessions) + "); delete one first");
-    // Measured capacity: the loops' CPU share and their missed ticks.
+    if (options_.capacity_sessions > 0 && sessions_.size() >= options_.capacity_sessions)
+      throw AdmissionError("the machine cannot run another session in real time: it holds " +
+                           std::to_string(options_.capacity_sessions) +
+                           " paced sessions with < 0.2% missed ticks (graspd bench-rt --find-max)");
+    // Measured capacity: the loops' CPU share (each session's own measured step cost, or the
+    // startup figure until it has one) and their missed ticks.
     const double cores = std::max(1u, std::thread::hardware_concurrency());
-    double load = 0, worst_miss = 0, cost = 0;
+    const double startup_cost = physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s;
+    double load = 0, worst_miss = 0, cost = startup_cost;
     std::string worst;
     for (const auto& [id, s] : sessions_) {
       const LoopTiming t = s->loop_timing();
-      cost = std::max(cost, s->tick_cost_mean_s());
-      load += s->tick_cost_mean_s() * 1000.0;
+      double own = s->tick_cost_mean_s();
+      if (t.ticks < 200 || own <= 0) own = std::max(own, s->physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s);
+      if (startup_cost <= 0) cost = std::max(cost, own);
+      load += own * options_.loop_rate_hz;
       if (t.ticks >= 2000) {
         const double miss = static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks);
         if (miss > worst_miss) worst_miss = miss, worst = id;
       }
     }
-    const double new_load = (load + cost * 1000.0) / cores;
+    const double new_load = (load + cost * options_.loop_rate_hz) / cores;
     if (!sessions_.empty() && new_load > options_.max_cpu_load) {
       char buf[256];
       std::snprintf(buf, sizeof buf,
@@ -316,6 +329,37 @@ std::vector<std::string> SessionManager::expire_idle() {
 
 void SessionManager::stop_all() {
   for (const auto& s : list()) s->stop();
+}
+
+}  // namespace graspd::server
+
+namespace graspd::server {
+
+void configure_admission(const Model& model, const std::string& capacity_file, ManagerOptions& options) {
+  try {
+    options.physics_tick_cost_s = measure_tick_cost_s(model, "lift", true, 300, 300);
+    options.kinematic_tick_cost_s = measure_tick_cost_s(model, "fig12", false, 100, 300);
+  } catch (const std::exception& e) {  // a scene without these scenarios: the live sessions' costs only
+    std::fprintf(stderr, "warning: admission: cannot measure the step cost (%s)\n", e.what());
+  }
+  if (!capacity_file.empty()) {
+    std::ifstream in(capacity_file);
+    json j;
+    try {
+      in >> j;
+    } catch (const std::exception& e) {
+      throw std::runtime_error(capacity_file + ": not a bench-rt JSON (" + e.what() + ")");
+    }
+    if (!j.contains("max_sessions") || !j["max_sessions"].is_number_unsigned())
+      throw std::runtime_error(capacity_file + ": no max_sessions (write it with graspd bench-rt --find-max --json)");
+    options.capacity_sessions = j["max_sessions"].get<std::size_t>();
+  }
+  const double cores = std::max(1u, std::thread::hardware_concurrency());
+  std::printf("graspd serve: admission: step %.1f us (physics lift), %.1f us (kinematic), %g cores at most %.0f%% busy",
+              options.physics_tick_cost_s * 1e6, options.kinematic_tick_cost_s * 1e6, cores, options.max_cpu_load * 100);
+  if (options.capacity_sessions > 0) std::printf(", at most %zu paced sessions (%s)", options.capacity_sessions, capacity_file.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
 }
 
 }  // namespace graspd::server

@@ -29,7 +29,17 @@ struct ManagerOptions {
   std::size_t event_log_size = 10000;
   bool realtime = false;
   double max_cpu_load = 0.75;  ///< refuse a session when the loops' estimated share of all cores would exceed this
+  /// Step cost (s) of a new session until it has measured its own: measured at startup
+  /// (configure_admission), physical and kinematic sessions apart. 0: take the live sessions' largest.
+  double physics_tick_cost_s = 0, kinematic_tick_cost_s = 0;
+  std::size_t capacity_sessions = 0;  ///< paced sessions the machine holds (bench-rt --find-max); 0: unknown
+  double loop_rate_hz = 1000.0;
 };
+
+/// Admission figures for `graspd serve`: the free-running step cost of a physical `lift` and a
+/// kinematic `fig12` session measured now on this machine (about 0.1 s), and, from a
+/// `graspd bench-rt --find-max --json` file when given, the number of paced sessions it holds.
+void configure_admission(const engine::Model& model, const std::string& capacity_file, ManagerOptions& options);
 
 /// Microsecond histogram for the snapshot-to-socket-write time (any thread).
 class LatencyHistogram {
@@ -90,7 +100,8 @@ class ServerSession {
   std::vector<std::shared_ptr<WsSession>> clients();
   std::size_t client_count();
 
-  LatencyHistogram publish_latency;  ///< snapshot filled -> telemetry frame written to a socket
+  LatencyHistogram publish_latency;  ///< snapshot filled (by the loop) -> telemetry frame written to a socket
+  LatencyHistogram pickup_latency;   ///< snapshot taken by the publisher -> telemetry frame written to a socket
   std::atomic<std::uint64_t> telemetry_seq{0};
 
   static std::int64_t now_ns();

@@ -163,9 +163,9 @@ void WsSession::reply_error(const json& id, const std::string& code, const std::
   reply(r);
 }
 
-void WsSession::offer_telemetry(Frame frame, std::int64_t wall_ns) {
-  net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame), wall_ns]() mutable {
-    self->enqueue_telemetry(std::move(frame), wall_ns);
+void WsSession::offer_telemetry(Frame frame, std::int64_t wall_ns, std::int64_t pickup_ns) {
+  net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame), wall_ns, pickup_ns]() mutable {
+    self->enqueue_telemetry(std::move(frame), wall_ns, pickup_ns);
   });
 }
 
@@ -196,11 +196,12 @@ void WsSession::enqueue_reliable(Frame message) {
   maybe_write();
 }
 
-void WsSession::enqueue_telemetry(Frame frame, std::int64_t wall_ns) {
+void WsSession::enqueue_telemetry(Frame frame, std::int64_t wall_ns, std::int64_t pickup_ns) {
   if (closing_ || !accepted_) return;
   if (telemetry_) ++telemetry_dropped;  // newest only
   telemetry_ = std::move(frame);
   telemetry_wall_ns_ = wall_ns;
+  telemetry_pickup_ns_ = pickup_ns;
   maybe_write();
 }
 
@@ -245,6 +246,7 @@ void WsSession::maybe_write() {
     telemetry_.reset();
     writing_is_telemetry_ = true;
     writing_wall_ns_ = telemetry_wall_ns_;
+    writing_pickup_ns_ = telemetry_pickup_ns_;
   } else {
     return;
   }
@@ -258,7 +260,9 @@ void WsSession::on_write(beast::error_code ec, std::size_t) {
   if (ec) return detach();
   if (writing_is_telemetry_) {
     ++telemetry_sent;
-    session_->publish_latency.add_us(static_cast<double>(ServerSession::now_ns() - writing_wall_ns_) * 1e-3);
+    const std::int64_t now = ServerSession::now_ns();
+    session_->publish_latency.add_us(static_cast<double>(now - writing_wall_ns_) * 1e-3);
+    if (writing_pickup_ns_ > 0) session_->pickup_latency.add_us(static_cast<double>(now - writing_pickup_ns_) * 1e-3);
   }
   writing_frame_.reset();
   maybe_write();

@@ -33,7 +33,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void run(http::request<http::string_body> request);
 
   // Called by the publisher from any thread; the work is posted to this client's strand.
-  void offer_telemetry(Frame frame, std::int64_t snapshot_wall_ns);
+  /// `pickup_ns`: when the publisher took the snapshot (steady clock), for the second latency figure.
+  void offer_telemetry(Frame frame, std::int64_t snapshot_wall_ns, std::int64_t pickup_ns = 0);
   void offer_timing(Frame frame);  ///< newest-only, like telemetry
   void offer_reliable(Frame message);
   void close_with(std::string reason);
@@ -53,7 +54,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void reply(nlohmann::json message);
   void reply_error(const nlohmann::json& id, const std::string& code, const std::string& message);
   void enqueue_reliable(Frame message);
-  void enqueue_telemetry(Frame frame, std::int64_t wall_ns);
+  void enqueue_telemetry(Frame frame, std::int64_t wall_ns, std::int64_t pickup_ns);
   void maybe_write();
   void on_write(beast::error_code ec, std::size_t bytes);
   void fail(std::string reason);
@@ -67,10 +68,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   beast::flat_buffer buffer_;
   std::deque<Frame> reliable_;
   Frame telemetry_, timing_;
-  std::int64_t telemetry_wall_ns_ = 0;
+  std::int64_t telemetry_wall_ns_ = 0, telemetry_pickup_ns_ = 0;
   Frame writing_frame_;
   bool writing_is_telemetry_ = false;
-  std::int64_t writing_wall_ns_ = 0;
+  std::int64_t writing_wall_ns_ = 0, writing_pickup_ns_ = 0;
   bool writing_ = false, closing_ = false, accepted_ = false, detached_ = false;
   std::string close_reason_;
   double tokens_;

@@ -2,6 +2,7 @@
 
 #include <sched.h>
 #include <sys/mman.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +19,13 @@ constexpr int kMaxCommandsPerTick = 64;  // bounds the time a burst of commands 
 
 std::int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+/// CPU time of the calling thread (ns).
+std::int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
 void try_realtime() {
@@ -90,7 +98,16 @@ void SessionRunner::run_ticks(std::int64_t n) {
 void SessionRunner::loop() {
   if (options_.realtime) try_realtime();
   const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.period_s));
-  auto deadline = Clock::now() + period;
+  const auto started = Clock::now();
+  const std::int64_t cpu_start = thread_cpu_ns();
+  const std::int64_t cpu_before = cpu_ns_.load(), wall_before = wall_ns_.load();  // a restart adds to them
+  auto book_cpu = [&] {
+    cpu_ns_.store(cpu_before + thread_cpu_ns() - cpu_start, std::memory_order_relaxed);
+    wall_ns_.store(wall_before + std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - started).count(),
+                   std::memory_order_relaxed);
+  };
+  auto deadline = started + period +
+                  std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.phase_s));
   while (!stop_requested_.load(std::memory_order_relaxed)) {
     std::this_thread::sleep_until(deadline);
     const auto woke = Clock::now();
@@ -105,6 +122,7 @@ void SessionRunner::loop() {
       consecutive_.store(0, std::memory_order_relaxed);
     }
     tick();
+    if ((loop_ticks_.load(std::memory_order_relaxed) & 15) == 0) book_cpu();
     deadline += period;
     // Far behind (a stall): give up the lost periods, counted as missed, instead of a burst.
     const auto behind = Clock::now() - deadline;
@@ -114,6 +132,7 @@ void SessionRunner::loop() {
       deadline += lost * period;
     }
   }
+  book_cpu();
 }
 
 void SessionRunner::tick() {

@@ -23,6 +23,7 @@ struct RunnerOptions {
   std::size_t row_queue_rows = 8192;    ///< 8 s of rows at 1 kHz before the server must drain
   std::size_t event_queue_size = 4096;
   bool realtime = false;                ///< try SCHED_FIFO and mlockall (a failure is a warning)
+  double phase_s = 0.0;                 ///< first deadline one period plus this after start (staggers sessions)
 };
 
 /// Lateness histogram of the loop: 1 us bins up to 10 ms, and the maximum. Written by the loop
@@ -75,6 +76,11 @@ class SessionRunner {
   std::int64_t events_dropped() const { return events_dropped_.load(std::memory_order_relaxed); }
   /// Mean CPU wall time of one session step (s), for admission control.
   double tick_cost_mean_s() const;
+  /// CPU time the loop thread has used (CLOCK_THREAD_CPUTIME_ID, read by the loop every 16
+  /// periods and when it stops) and the wall time it has run, both in s: their ratio is the
+  /// share of one core the session takes.
+  double loop_cpu_s() const { return static_cast<double>(cpu_ns_.load(std::memory_order_relaxed)) * 1e-9; }
+  double loop_wall_s() const { return static_cast<double>(wall_ns_.load(std::memory_order_relaxed)) * 1e-9; }
 
   /// The session data; only while stopped (tests).
   SessionData& data_for_tests() { return *data_; }
@@ -102,6 +108,7 @@ class SessionRunner {
   std::atomic<std::int64_t> loop_ticks_{0}, missed_{0}, consecutive_{0}, max_consecutive_{0};
   std::atomic<std::int64_t> rows_dropped_{0}, events_dropped_{0};
   std::atomic<std::int64_t> step_count_{0}, step_ns_{0};
+  std::atomic<std::int64_t> cpu_ns_{0}, wall_ns_{0};
 };
 
 }  // namespace graspd::engine
