@@ -26,6 +26,12 @@ const Eigen::VectorXd& gram_eigenvalues(const Eigen::MatrixXd& M, Eigen::MatrixX
     Eigen::SelfAdjointEigenSolver<Mat3> direct;
     direct.computeDirect(Mat3(gram), Eigen::EigenvaluesOnly);
     values = direct.eigenvalues();
+  } else if (r == 6) {
+    // Six contacts (the default hand): the same algorithm on a fixed-size matrix, which Eigen
+    // unrolls (no dynamic-size loops).
+    Eigen::SelfAdjointEigenSolver<Mat6> fixed;
+    fixed.compute(Mat6(gram), Eigen::EigenvaluesOnly);
+    values = fixed.eigenvalues();
   } else {
     solver.compute(gram, Eigen::EigenvaluesOnly);
     values = solver.eigenvalues();

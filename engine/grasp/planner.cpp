@@ -21,6 +21,7 @@ void resize_planner(const Model& model, PlannerData& data) {
   const int n = model.finger_dof_count() + 6;
   resize_kinematics(model.robot, data.kin);
   resize_kinematics(model.robot, data.probe_kin);
+  resize_kinematics(model.robot, data.kin_at_q);
   resize_contacts(model, data.contacts);
   resize_contacts(model, data.probe_contacts);
   resize_evaluation(model, data.eval_ws);
@@ -63,33 +64,41 @@ Evaluation evaluate_configuration(const Model& model, const Params& params, cons
   return evaluate(model, params, contacts, object, world_T_object, q.theta_rad, ws);
 }
 
-void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
-                    const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
+namespace {
+
+/// The gradient probes, from probe_kin and base_contacts already at q.
+void grasp_gradient_at_base(const Model& model, const Params& params, const HandConfiguration& q,
+                            const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
   const Eigen::Index m_theta = q.theta_rad.size();
   const int m_c = model.pad_count();
   const double h = params.gradient_step;
   auto eps_of_probe = [&](const Eigen::VectorXd& theta) {
     return evaluate(model, params, data.probe_contacts, object, world_T_object, theta, data.eval_ws).grasp;
   };
-  // The starting point of every probe.
-  hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, data.probe_kin);
-  compute_contacts(model, data.probe_kin, object, world_T_object, data.base_contacts);
 
   // Finger joints: only the links and pads below the joint move.
   data.probe_theta = q.theta_rad;
+  KinematicsData& kin = data.probe_kin;
+  const KinematicsData& base = data.kin_at_q;
   for (Eigen::Index i = 0; i < m_theta; ++i) {
     const auto& joints = data.joints_below_theta[static_cast<size_t>(i)];
     const auto& pads = data.pads_below_theta[static_cast<size_t>(i)];
     double eps[2];
     for (int side = 0; side < 2; ++side) {
       data.probe_theta[i] = q.theta_rad[i] + (side == 0 ? h : -h);
-      hand_forward_kinematics_partial(model, data.probe_theta, joints, data.probe_kin);
+      hand_forward_kinematics_partial(model, data.probe_theta, joints, kin);
       data.probe_contacts = data.base_contacts;
-      for (int k : pads) compute_pad_contact(model, data.probe_kin, object, world_T_object, k, data.probe_contacts);
+      for (int k : pads) compute_pad_contact(model, kin, object, world_T_object, k, data.probe_contacts);
       eps[side] = eps_of_probe(data.probe_theta);
     }
     data.probe_theta[i] = q.theta_rad[i];
-    hand_forward_kinematics_partial(model, data.probe_theta, joints, data.probe_kin);
+    // Back to q: the moved links as they were (a copy, where recomputing gave the same values).
+    for (int j : joints) {
+      kin.joint_origin_world_m[j] = base.joint_origin_world_m[j];
+      kin.joint_axis_world[j] = base.joint_axis_world[j];
+      const int child = model.robot.joints[j].child_link;
+      kin.world_T_link[child] = base.world_T_link[child];
+    }
     data.gradient[i] = (eps[0] - eps[1]) / (2.0 * h);
   }
   // Palm: the whole hand moves rigidly, so the pads are moved instead of recomputing the FK.
@@ -124,6 +133,17 @@ void grasp_gradient(const Model& model, const Params& params, const HandConfigur
   data.gradient_evaluations = static_cast<int>(2 * (m_theta + 6));
 }
 
+}  // namespace
+
+void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
+                    const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
+  // The starting point of every probe.
+  hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, data.kin_at_q);
+  data.probe_kin = data.kin_at_q;
+  compute_contacts(model, data.probe_kin, object, world_T_object, data.base_contacts);
+  grasp_gradient_at_base(model, params, q, object, world_T_object, data);
+}
+
 PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectModel& object,
                        const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
                        PlannerData& data) {
@@ -151,7 +171,12 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
 
   // Null-space term: -gamma_g (I - G^+ G) grad.
   if (params.gamma_g > 0.0) {
-    grasp_gradient(model, params, q, object, world_T_object, data);
+    // The probes start from the FK and contacts at q that evaluate_configuration just computed
+    // (the same function of the same inputs: copies instead of a second computation).
+    data.kin_at_q = data.kin;
+    data.probe_kin = data.kin;
+    data.base_contacts = data.contacts;
+    grasp_gradient_at_base(model, params, q, object, world_T_object, data);
     data.tmp_mc2.noalias() = data.G * data.gradient;
     data.llt.solveInPlace(data.tmp_mc2);
     data.null_step = data.gradient;

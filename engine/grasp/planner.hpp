@@ -22,6 +22,7 @@ struct HandConfiguration {
 struct PlannerData {
   KinematicsData kin;        ///< at the current q
   KinematicsData probe_kin;  ///< for gradient probes
+  KinematicsData kin_at_q;   ///< the FK at q the probes return to
   ContactState contacts;
   ContactState probe_contacts;
   ContactState base_contacts;  ///< contacts at q, the starting point of every probe

@@ -53,6 +53,8 @@ TEST(Allocation, PhysicalTicksAllocateNothingAfterWarmUp) {
   for (int i = 0; i < 200; ++i) step_session(*model, *session);  // warm-up
   EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << "approach and closing";
   EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << "holding and lifting";
+  EXPECT_EQ(allocations_over(*model, *session, 2000), 0) << "carrying, through the push at 3.5 s";
+  EXPECT_EQ(session->phase, GraspPhase::Carrying) << "the window covered the whole lift";
 }
 
 }  // namespace
