@@ -77,7 +77,8 @@ PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, con
     f.ticks = t.ticks;
     f.missed_ticks = t.missed_ticks;
     f.max_consecutive_missed = t.max_consecutive_missed;
-    f.missed_share = t.ticks > 0 ? static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks) : 1.0;
+    const std::int64_t periods = t.ticks + r->lost_periods();  // lost periods count as missed ones
+    f.missed_share = periods > 0 ? static_cast<double>(t.missed_ticks) / static_cast<double>(periods) : 1.0;
     f.lateness_p50_us = t.lateness_p50_s * 1e6;
     f.lateness_p99_us = t.lateness_p99_s * 1e6;
     f.lateness_max_us = t.lateness_max_s * 1e6;
@@ -150,9 +151,16 @@ double measure_tick_cost_s(const Model& model, const std::string& scenario, bool
   const SessionSetup setup = make_setup(model, scenario, model.defaults, scenario_object(model), 1, 3600.0, physics);
   auto session = make_session(model, setup, 64);
   for (int i = 0; i < warmup; ++i) step_session(model, *session);
-  const auto t0 = Clock::now();
+  // The thread's CPU time, not wall time: on a loaded machine the wall time also counts the
+  // time other processes held the core, which is not what a step costs.
+  auto thread_cpu_s = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+  };
+  const double t0 = thread_cpu_s();
   for (int i = 0; i < ticks; ++i) step_session(model, *session);
-  return std::chrono::duration<double>(Clock::now() - t0).count() / std::max(1, ticks);
+  return (thread_cpu_s() - t0) / std::max(1, ticks);
 }
 
 namespace {
@@ -177,7 +185,7 @@ void print_run(const PacedRunResult& r) {
 
 int bench_rt(const std::shared_ptr<const Model>& model, const BenchRtCommand& c) {
   const double cost = measure_tick_cost_s(*model, c.run.scenario, c.run.physics, 500, 1000);
-  std::printf("bench-rt: free-running %s step %.1f us; criterion: < %.1f%% missed ticks and runs of at most %lld\n",
+  std::printf("bench-rt: free-running %s step %.1f us (thread CPU time); criterion: < %.1f%% missed ticks and runs of at most %lld\n",
               c.run.scenario.c_str(), cost * 1e6, kHoldMaxMissedShare * 100, static_cast<long long>(kHoldMaxMissedRun));
   json out;
   if (c.find_max) {
@@ -190,7 +198,7 @@ int bench_rt(const std::shared_ptr<const Model>& model, const BenchRtCommand& c)
     print_run(r);
     out = to_json(r);
   }
-  out["free_running_tick_cost_us"] = cost * 1e6;
+  out["free_running_tick_cpu_us"] = cost * 1e6;
   out["hardware_threads"] = std::thread::hardware_concurrency();
   if (!c.json_path.empty()) {
     if (c.json_path == "-") {

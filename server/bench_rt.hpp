@@ -62,7 +62,7 @@ CapacityResult find_capacity(const std::shared_ptr<const engine::Model>& model, 
 nlohmann::json to_json(const PacedRunResult& r);
 nlohmann::json to_json(const CapacityResult& r);
 
-/// Mean wall time (s) of one free-running step of `scenario` (the object `sphere` or the
+/// Mean CPU time (s, the thread's) of one free-running step of `scenario` (the object `sphere` or the
 /// default), after `warmup` steps, over `ticks` steps; the steps are run in the caller's thread.
 double measure_tick_cost_s(const engine::Model& model, const std::string& scenario, bool physics, int warmup,
                            int ticks);

@@ -248,16 +248,19 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
       throw AdmissionError("the machine cannot run another session in real time: it holds " +
                            std::to_string(options_.capacity_sessions) +
                            " paced sessions with < 0.2% missed ticks (graspd bench-rt --find-max)");
-    // Measured capacity: the loops' CPU share (each session's own measured step cost, or the
-    // startup figure until it has one) and their missed ticks.
+    // Measured capacity: the loops' CPU share (each loop thread's measured CPU time over its wall
+    // time, or the startup step cost until it has run 0.2 s; CPU time, not the step's wall time,
+    // which also counts the time other processes held the core) and their missed ticks.
     const double cores = std::max(1u, std::thread::hardware_concurrency());
     const double startup_cost = physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s;
     double load = 0, worst_miss = 0, cost = startup_cost;
     std::string worst;
     for (const auto& [id, s] : sessions_) {
       const LoopTiming t = s->loop_timing();
-      double own = s->tick_cost_mean_s();
-      if (t.ticks < 200 || own <= 0) own = std::max(own, s->physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s);
+      const double share = s->loop_cpu_share();
+      const double own = share > 0 ? share / options_.loop_rate_hz
+                                   : std::max(s->tick_cost_mean_s(), s->physics ? options_.physics_tick_cost_s
+                                                                                : options_.kinematic_tick_cost_s);
       if (startup_cost <= 0) cost = std::max(cost, own);
       load += own * options_.loop_rate_hz;
       if (t.ticks >= 2000) {

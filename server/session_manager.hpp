@@ -89,6 +89,11 @@ class ServerSession {
   const std::vector<std::string>& columns() const { return runner_->columns(); }
   engine::LoopTiming loop_timing() const { return runner_->timing(); }
   double tick_cost_mean_s() const { return runner_->tick_cost_mean_s(); }
+  /// The loop thread's CPU time over its wall time (share of one core); 0 before 0.2 s.
+  double loop_cpu_share() const {
+    const double wall = runner_->loop_wall_s();
+    return wall >= 0.2 ? runner_->loop_cpu_s() / wall : 0.0;
+  }
   engine::Params params();
 
   void touch() { last_activity_ns_.store(now_ns()); }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <mutex>
 
 namespace graspd::engine {
 namespace {
@@ -34,8 +35,14 @@ void try_realtime() {
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
     std::fprintf(stderr, "warning: SCHED_FIFO not granted (%s); running with ordinary scheduling\n",
                  std::strerror(errno));
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-    std::fprintf(stderr, "warning: mlockall failed (%s); memory may be paged\n", std::strerror(errno));
+  // Once per process (MCL_FUTURE covers what comes later): mlockall holds the address space while
+  // it faults every page in, which stalled the loops already running for more than 10 ms when
+  // each new session's loop called it (bench-rt --realtime, 8 sessions).
+  static std::once_flag locked;
+  std::call_once(locked, [] {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+      std::fprintf(stderr, "warning: mlockall failed (%s); memory may be paged\n", std::strerror(errno));
+  });
 }
 
 }  // namespace
@@ -129,6 +136,7 @@ void SessionRunner::loop() {
     if (behind > 10 * period) {
       const auto lost = behind / period;
       missed_.fetch_add(lost, std::memory_order_relaxed);
+      lost_.fetch_add(lost, std::memory_order_relaxed);
       deadline += lost * period;
     }
   }

@@ -81,6 +81,9 @@ class SessionRunner {
   /// share of one core the session takes.
   double loop_cpu_s() const { return static_cast<double>(cpu_ns_.load(std::memory_order_relaxed)) * 1e-9; }
   double loop_wall_s() const { return static_cast<double>(wall_ns_.load(std::memory_order_relaxed)) * 1e-9; }
+  /// Periods given up after a stall (more than 10 periods behind): counted in missed_ticks, not in
+  /// ticks, so the share of missed periods is missed / (ticks + lost).
+  std::int64_t lost_periods() const { return lost_.load(std::memory_order_relaxed); }
 
   /// The session data; only while stopped (tests).
   SessionData& data_for_tests() { return *data_; }
@@ -108,7 +111,7 @@ class SessionRunner {
   std::atomic<std::int64_t> loop_ticks_{0}, missed_{0}, consecutive_{0}, max_consecutive_{0};
   std::atomic<std::int64_t> rows_dropped_{0}, events_dropped_{0};
   std::atomic<std::int64_t> step_count_{0}, step_ns_{0};
-  std::atomic<std::int64_t> cpu_ns_{0}, wall_ns_{0};
+  std::atomic<std::int64_t> cpu_ns_{0}, wall_ns_{0}, lost_{0};
 };
 
 }  // namespace graspd::engine
