@@ -20,7 +20,7 @@ const fmt = (t, unit) => {
 const ctx = doc.context;
 console.log(`# graspd benchmarks (${ctx.date})`);
 console.log('');
-console.log(`${ctx.num_cpus} CPUs at ${ctx.mhz_per_cpu} MHz, build ${ctx.library_build_type ?? '?'} library; ` +
+console.log(`${ctx.num_cpus} CPUs at ${ctx.mhz_per_cpu} MHz, Google Benchmark library built as ${ctx.library_build_type ?? "?"}; ` +
             `load average ${loadBefore} before, ${loadAfter} after.`);
 console.log('');
 console.log('| benchmark | median (wall) | median (CPU) | cv | repetitions |');
