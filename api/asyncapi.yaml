@@ -287,7 +287,7 @@ components:
     Command:
       description: A command; on the WebSocket or as the body of POST /sessions/{id}/commands.
       oneOf:
-        - {type: object, additionalProperties: false, required: [op], properties: {op: {enum: [pause, resume, drag_end]}, id: {$ref: '#/components/schemas/Id'}}}
+        - {type: object, additionalProperties: false, required: [op], properties: {op: {enum: [pause, resume, drag_end, estop, recover]}, id: {$ref: '#/components/schemas/Id'}}, description: 'estop: the safety layer holds the robot (position, zero velocity) and goes to FAULT; recover: FAULT -> INACTIVE -> ACTIVE at the next fresh state. On a hardware driver pause, step, time_scale, move_object, drag_* and disturb are refused (code refused).'}
         - type: object
           additionalProperties: false
           required: [op]

@@ -91,6 +91,7 @@ paths:
         '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '409': {description: 'Refused by the session''s driver (code refused): on a hardware driver pause, step, time_scale, move_object, drag and disturb; estop and recover without physics.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '503': {description: 'The mailbox is full (code busy).', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
   /sessions/{id}/telemetry:
     parameters:
@@ -141,7 +142,8 @@ components:
               type: string
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
-                     forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal]
+                     forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
+                     refused]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}
@@ -202,6 +204,7 @@ components:
         scenario: {type: string}
         object: {type: string}
         physics: {enum: [ode, none]}
+        hardware: {type: boolean, description: 'the session drives a robot through a driver plugin (graspd serve --driver)'}
         t_s: {type: number}
         tick: {type: integer}
         paused: {type: boolean}
@@ -265,6 +268,30 @@ components:
           properties:
             force_N: {$ref: '#/components/schemas/Vec3'}
             count: {type: integer, minimum: 0}
+        safety:
+          description: 'The safety layer between the planner and the driver (engine/safety); null without physics (no driver).'
+          oneOf:
+            - {type: 'null'}
+            - type: object
+              additionalProperties: false
+              required: [state, fault, hardware, trips, watchdog_bad_cycles, state_age_s, limit_hits]
+              properties:
+                state: {enum: [UNCONFIGURED, INACTIVE, ACTIVE, FAULT]}
+                fault: {enum: [none, estop, stale_state, missed_cycles, read_error, write_error, activate_error, non_finite_command]}
+                hardware: {type: boolean, description: a robot's driver (else the simulation)}
+                trips: {type: integer, minimum: 0, description: watchdog trips, driver errors and e-stops since the start}
+                watchdog_bad_cycles: {type: integer, minimum: 0, description: cycles in a row without a fresh state (or with a missed deadline)}
+                state_age_s: {$ref: '#/components/schemas/Num'}
+                limit_hits:
+                  type: object
+                  additionalProperties: false
+                  required: [position, velocity, acceleration, torque]
+                  description: joint-ticks in which the limit clamped the command
+                  properties:
+                    position: {type: integer, minimum: 0}
+                    velocity: {type: integer, minimum: 0}
+                    acceleration: {type: integer, minimum: 0}
+                    torque: {type: integer, minimum: 0}
     TimingFields:
       type: object
       required: [stages_last_s, loop, events_dropped]
@@ -288,7 +315,13 @@ components:
       properties:
         seq: {type: integer, minimum: 1}
         t_s: {type: number}
-        type: {type: string}
+        type:
+          type: string
+          description: >-
+            The event (engine/loop/session.hpp EventType). Safety events: limit_hit (values: dof, requested value,
+            limit, kind 0 position 1 velocity 2 acceleration 3 torque; once when a limit starts to clamp),
+            safety_state (values: state 0 UNCONFIGURED 1 INACTIVE 2 ACTIVE 3 FAULT, fault code), watchdog_trip
+            (values: fault code, bad cycles in a row, age of the latest state in s), estop.
         values: {type: array, items: {$ref: '#/components/schemas/Num'}, minItems: 6, maxItems: 6}
         op: {const: event}
     SessionDetail:

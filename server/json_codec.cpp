@@ -193,6 +193,8 @@ std::variant<Command, ApiError> command_from_json(const json& m, const Model& mo
     case CommandType::Pause:
     case CommandType::Resume:
     case CommandType::DragEnd:
+    case CommandType::EStop:
+    case CommandType::Recover:
       break;
     case CommandType::Step:
       if (m.contains("n")) {
@@ -347,7 +349,30 @@ std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t
   w.array(s.disturbance_force_N);
   w.raw(",\"count\":");
   w.integer(static_cast<std::int64_t>(s.disturbance_count));
-  w.raw("}}");
+  w.raw("}");
+  if (s.driver_present) {
+    w.raw(",\"safety\":{\"state\":\"");
+    w.raw(safety_state_name(s.safety_state));
+    w.raw("\",\"fault\":\"");
+    w.raw(safety_fault_name(s.safety_fault));
+    w.raw(s.driver_hardware ? "\",\"hardware\":true" : "\",\"hardware\":false");
+    w.raw(",\"trips\":");
+    w.integer(s.safety_trips);
+    w.raw(",\"watchdog_bad_cycles\":");
+    w.integer(s.watchdog_bad_cycles);
+    w.raw(",\"state_age_s\":");
+    w.num(s.driver_state_age_s);
+    w.raw(",\"limit_hits\":{");
+    for (int k = 0; k < kLimitKindCount; ++k) {
+      if (k) w.raw(",");
+      w.key(limit_kind_name(static_cast<LimitKind>(k)));
+      w.integer(s.limit_hits[static_cast<std::size_t>(k)]);
+    }
+    w.raw("}}");
+  } else {
+    w.raw(",\"safety\":null");
+  }
+  w.raw("}");
   return std::move(w.s);
 }
 

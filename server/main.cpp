@@ -6,8 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
+#include "engine/driver/plugin.hpp"
+#include "engine/driver/simulation.hpp"
 #include "engine/loop/runner.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/bench_rt.hpp"
@@ -26,7 +29,26 @@ struct RunOptions {
   std::string csv_path, summary_path, object, config;
   std::uint64_t seed = 1;
   std::vector<std::string> assignments;
+  std::string driver, driver_config;       ///< --driver NAME|PATH, --driver-config FILE
+  std::vector<std::string> plugin_dirs;    ///< --plugin-dir (default: default_plugin_dirs())
 };
+
+/// The driver spec of --driver/--driver-config/--plugin-dir ("" or "sim": the simulation).
+DriverSpec driver_spec(const std::string& driver, const std::string& config_file, const std::vector<std::string>& dirs) {
+  DriverSpec spec;
+  if (driver.empty() || driver == "sim") return spec;
+  spec.name_or_path = driver;
+  spec.plugin_dirs = dirs.empty() ? default_plugin_dirs() : dirs;
+  if (!config_file.empty()) {
+    std::ifstream in(config_file);
+    if (!in) throw std::runtime_error(config_file + ": cannot read the driver configuration");
+    std::stringstream text;
+    text << in.rdbuf();
+    spec.config_json = text.str();
+    if (spec.config_json.size() > 1 << 20) throw std::runtime_error(config_file + ": larger than 1 MiB");
+  }
+  return spec;
+}
 
 void ensure_parent(const std::string& path) {
   const fs::path parent = fs::path(path).parent_path();
@@ -50,11 +72,21 @@ int run(const RunOptions& o) {
   const SessionSetup setup =
       make_setup(*model, o.scenario, params, model->object_index(model->default_object), o.seed, o.duration_s,
                  o.physics == "ode");
-  auto session = make_session(*model, setup);
+  const DriverSpec spec = driver_spec(o.driver, o.driver_config, o.plugin_dirs);
+  std::unique_ptr<SessionData> session;
+  if (!spec.name_or_path.empty()) {
+    if (o.physics != "ode") throw std::runtime_error("--driver needs --physics ode (a physical session)");
+    const SafetyConfig safety = safety_config_from_json(spec.config_json);
+    auto driver = load_driver_shared(spec, driver_info_for(*model, params.dt_s));
+    session = make_session(*model, setup, 0, std::move(driver), safety);
+  } else {
+    session = make_session(*model, setup);
+  }
+  const bool realtime_run = o.realtime || session->hardware();  // a robot runs in real time
   nlohmann::json realtime;
   std::unique_ptr<SessionRunner> runner;
   const SessionData* data = session.get();
-  if (o.realtime) {
+  if (realtime_run) {
     // Paced at 1 kHz on absolute deadlines by the same runner the server uses.
     const auto ticks = static_cast<std::int64_t>(std::llround(o.duration_s / params.dt_s));
     runner = std::make_unique<SessionRunner>(model, std::move(session));
@@ -87,6 +119,36 @@ int run(const RunOptions& o) {
 
   nlohmann::json summary = run_summary(*model, *data);
   if (!realtime.is_null()) summary["realtime"] = realtime;
+  if (data->physics) {
+    const SafetyData& sd = data->safety;
+    summary["safety"] = {{"state", safety_state_name(sd.state)},
+                         {"fault", safety_fault_name(sd.fault)},
+                         {"trips", sd.trips},
+                         {"limit_hits", {{"position", sd.limit_hits[0]}, {"velocity", sd.limit_hits[1]},
+                                         {"acceleration", sd.limit_hits[2]}, {"torque", sd.limit_hits[3]}}}};
+    std::printf("safety: %s (fault %s), %lld trips, limit hits: position %lld, velocity %lld, acceleration %lld, torque %lld\n",
+                safety_state_name(sd.state), safety_fault_name(sd.fault), static_cast<long long>(sd.trips),
+                static_cast<long long>(sd.limit_hits[0]), static_cast<long long>(sd.limit_hits[1]),
+                static_cast<long long>(sd.limit_hits[2]), static_cast<long long>(sd.limit_hits[3]));
+  }
+  if (data->hardware()) {
+    const DriverStatistics st = data->hardware_driver->statistics();
+    summary["driver"] = {{"name", spec.name_or_path},        {"commands_sent", st.commands_sent},
+                         {"states_received", st.states_received}, {"states_lost", st.states_lost},
+                         {"states_out_of_order", st.states_out_of_order}, {"malformed", st.malformed},
+                         {"rtt_samples", st.rtt_samples},    {"rtt_p50_us", st.rtt_p50_s * 1e6},
+                         {"rtt_p99_us", st.rtt_p99_s * 1e6}, {"rtt_max_us", st.rtt_max_s * 1e6},
+                         {"command_to_read_p50_us", st.command_to_read_p50_s * 1e6},
+                         {"command_to_read_p99_us", st.command_to_read_p99_s * 1e6}};
+    std::printf("driver %s: %lld commands, %lld states (%lld lost, %lld out of order, %lld malformed), "
+                "round trip p50 %.1f us, p99 %.1f us, max %.1f us (%lld samples); command to its echo read by the loop "
+                "p50 %.1f us, p99 %.1f us\n",
+                spec.name_or_path.c_str(), static_cast<long long>(st.commands_sent),
+                static_cast<long long>(st.states_received), static_cast<long long>(st.states_lost),
+                static_cast<long long>(st.states_out_of_order), static_cast<long long>(st.malformed), st.rtt_p50_s * 1e6,
+                st.rtt_p99_s * 1e6, st.rtt_max_s * 1e6, static_cast<long long>(st.rtt_samples),
+                st.command_to_read_p50_s * 1e6, st.command_to_read_p99_s * 1e6);
+  }
   if (!o.csv_path.empty()) {
     ensure_parent(o.csv_path);
     std::ofstream out(o.csv_path);
@@ -130,6 +192,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--seed", o.seed, "seed of every random source")->capture_default_str();
   run_cmd->add_option("--set", o.assignments, "key=value (graspd params lists the keys)");
   run_cmd->add_option("--config", o.config, "scene configuration (default: assets/config/default.json)");
+  run_cmd->add_option("--driver", o.driver, "sim (default), or a robot driver plugin NAME or PATH (implies --realtime)");
+  run_cmd->add_option("--driver-config", o.driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
+  run_cmd->add_option("--plugin-dir", o.plugin_dirs, "a folder driver plugins load from (repeat; default: $GRASPD_PLUGIN_DIR or the build's)");
 
   auto* params_cmd = app.add_subcommand("params", "list every --set key with its default, unit and range");
   std::string params_config;
@@ -175,6 +240,11 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--realtime", bench_o.run.realtime, "try SCHED_FIFO and mlockall for the loops");
   bench_cmd->add_option("--json", bench_o.json_path, "write the figures as JSON ('-': stdout)");
   bench_cmd->add_option("--config", bench_config, "scene configuration (default: assets/config/default.json)");
+  std::string serve_driver, serve_driver_config;
+  std::vector<std::string> serve_plugin_dirs;
+  serve_cmd->add_option("--driver", serve_driver, "sim (default), or a robot driver plugin NAME or PATH for physical sessions");
+  serve_cmd->add_option("--driver-config", serve_driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
+  serve_cmd->add_option("--plugin-dir", serve_plugin_dirs, "a folder driver plugins load from (repeat)");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -185,6 +255,11 @@ int main(int argc, char** argv) {
       if (serve_token.empty())
         if (const char* env = std::getenv("GRASPD_TOKEN")) serve_token = env;
       serve_o.config.token = serve_token;
+      serve_o.config.manager.driver = driver_spec(serve_driver, serve_driver_config, serve_plugin_dirs);
+      if (!serve_o.config.manager.driver.name_or_path.empty()) {
+        safety_config_from_json(serve_o.config.manager.driver.config_json);  // a bad configuration fails now
+        resolve_driver_plugin(serve_o.config.manager.driver.name_or_path, serve_o.config.manager.driver.plugin_dirs);
+      }
       return graspd::server::serve(serve_o);
     }
     if (params_cmd->parsed()) {

@@ -240,6 +240,8 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
       if (body.is_discarded()) return error_response(req, 400, "malformed_json", "the body is not valid JSON");
       auto parsed = command_from_json(body, mgr.model(), s->object_name);
       if (auto* e = std::get_if<ApiError>(&parsed)) return json_response(req, 400, error_json(*e, body.is_object() && body.contains("id") ? body["id"] : json()));
+      if (auto refused = engine::validate_for_driver(std::get<engine::Command>(parsed), s->physics, s->hardware))
+        return json_response(req, 409, error_json(ApiError{"refused", *refused}, body.contains("id") ? body["id"] : json()));
       if (!s->post(std::get<engine::Command>(parsed)))
         return error_response(req, 503, "busy", "the session's command mailbox is full; retry shortly");
       json ack = {{"op", "ack"}, {"command", body["op"]}};

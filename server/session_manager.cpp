@@ -6,6 +6,7 @@
 #include <sstream>
 #include <thread>
 
+#include "engine/driver/simulation.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/bench_rt.hpp"
 
@@ -49,6 +50,7 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
       scenario(data->setup.scenario),
       object(data->setup.object),
       physics(data->setup.physics),
+      hardware(data->hardware()),
       object_name(model->objects[static_cast<std::size_t>(data->setup.object)].name),
       created(std::chrono::steady_clock::now()),
       event_log_size_(options.event_log_size),
@@ -123,6 +125,7 @@ json ServerSession::summary() {
           {"scenario", current_scenario()},
           {"object", object_name},
           {"physics", physics ? "ode" : "none"},
+          {"hardware", hardware},
           {"t_s", s.t_s},
           {"tick", s.tick},
           {"paused", s.paused},
@@ -287,7 +290,22 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
     }
   }
   const SessionSetup setup = make_setup(*model_, scenario, params, object_index, 1, 3600.0, physics);
-  auto data = make_session(*model_, setup, 64);
+  std::unique_ptr<SessionData> data;
+  if (physics && !options_.driver.name_or_path.empty()) {
+    // One robot: one session drives it at a time.
+    for (const auto& s : list())
+      if (s->hardware)
+        throw AdmissionError("the robot's driver '" + options_.driver.name_or_path + "' is in use by session " + s->id);
+    try {
+      const SafetyConfig safety = safety_config_from_json(options_.driver.config_json);
+      auto driver = load_driver_shared(options_.driver, driver_info_for(*model_, setup.params.dt_s));
+      data = make_session(*model_, setup, 64, std::move(driver), safety);
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument(e.what());
+    }
+  } else {
+    data = make_session(*model_, setup, 64);
+  }
   std::lock_guard lock(mu_);
   std::string id = std::to_string(next_id_++);
   id.insert(0, 1, 's');

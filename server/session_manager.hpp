@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/driver/plugin.hpp"
 #include "engine/loop/runner.hpp"
 #include "server/json_codec.hpp"
 
@@ -34,6 +35,7 @@ struct ManagerOptions {
   double physics_tick_cost_s = 0, kinematic_tick_cost_s = 0;
   std::size_t capacity_sessions = 0;  ///< paced sessions the machine holds (bench-rt --find-max); 0: unknown
   double loop_rate_hz = 1000.0;
+  engine::DriverSpec driver;   ///< a robot's driver for physical sessions (one at a time); empty name: the simulation
 };
 
 /// Admission figures for `graspd serve`: the free-running step cost of a physical `lift` and a
@@ -67,6 +69,7 @@ class ServerSession {
   std::string current_scenario();
   const int object;
   const bool physics;  ///< the ODE world and sensors, else the hand follows the plan exactly
+  const bool hardware;  ///< on a robot's driver (pause, step, time scale, drag, moves refused)
   const std::string object_name;
   const std::chrono::steady_clock::time_point created;
 

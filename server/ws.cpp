@@ -148,6 +148,8 @@ void WsSession::handle_text(const std::string& text) {
   tokens_ -= 1.0;
   auto parsed = command_from_json(m, *session_->model, session_->object_name);
   if (auto* e = std::get_if<ApiError>(&parsed)) return reply_error(id, e->code, e->message);
+  if (auto refused = engine::validate_for_driver(std::get<engine::Command>(parsed), session_->physics, session_->hardware))
+    return reply_error(id, "refused", *refused);
   if (!session_->post(std::get<engine::Command>(parsed)))
     return reply_error(id, "busy", "the session's command mailbox is full; retry shortly");
   json r = {{"op", "ack"}, {"command", op}};

@@ -39,3 +39,10 @@ if(TARGET engine_driver_test)
   target_compile_definitions(engine_driver_test PRIVATE GRASPD_TEST_PLUGIN_DIR="${GRASPD_TEST_PLUGIN_DIR}")
 endif()
 
+# The udp driver against a real graspd-fake-robot process on loopback (tests/driver).
+add_executable(udp_driver_test ${CMAKE_CURRENT_SOURCE_DIR}/driver/udp_driver_test.cpp)
+target_link_libraries(udp_driver_test PRIVATE graspd_engine GTest::gtest_main)
+target_compile_definitions(udp_driver_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GRASPD_PLUGIN_DIR="${GRASPD_PLUGIN_OUTPUT_DIR}" GRASPD_FAKE_ROBOT="$<TARGET_FILE:graspd-fake-robot>")
+add_dependencies(udp_driver_test graspd_driver_udp graspd-fake-robot)
+gtest_discover_tests(udp_driver_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)

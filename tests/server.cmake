@@ -6,7 +6,7 @@ if(GRASPD_NODE)
   add_test(NAME server_node
            COMMAND ${GRASPD_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/server/)
   set_tests_properties(server_node PROPERTIES
-    ENVIRONMENT "GRASPD_BIN=$<TARGET_FILE:graspd>;GRASPD_SCENE=${CMAKE_CURRENT_SOURCE_DIR}/server/data/scene.json;GRASPD_FIGURES=${CMAKE_BINARY_DIR}/server_figures.json"
+    ENVIRONMENT "GRASPD_BIN=$<TARGET_FILE:graspd>;GRASPD_FAKE_ROBOT=$<TARGET_FILE:graspd-fake-robot>;GRASPD_PLUGIN_DIR_FOR_TESTS=${GRASPD_PLUGIN_OUTPUT_DIR};GRASPD_SCENE=${CMAKE_CURRENT_SOURCE_DIR}/server/data/scene.json;GRASPD_FIGURES=${CMAKE_BINARY_DIR}/server_figures.json"
     TIMEOUT 400 RUN_SERIAL TRUE)
 else()
   message(WARNING "node not found: the server tests (tests/server) are not registered")

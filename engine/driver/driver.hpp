@@ -21,7 +21,7 @@
 
 namespace graspd::engine {
 
-inline constexpr std::uint32_t kDriverInterfaceVersion = 1;
+inline constexpr std::uint32_t kDriverInterfaceVersion = 2;
 
 /// What a driver is told at init: the robot it drives (dof order = RobotModel::dof_joints).
 struct DriverInfo {
@@ -90,7 +90,8 @@ struct DriverStatistics {
   std::int64_t states_out_of_order = 0;  ///< arrived after a newer one (dropped)
   std::int64_t malformed = 0;          ///< packets that failed the checks (dropped)
   std::int64_t rtt_samples = 0;
-  double rtt_p50_s = 0.0, rtt_p99_s = 0.0, rtt_max_s = 0.0;  ///< command -> echoing state
+  double rtt_p50_s = 0.0, rtt_p99_s = 0.0, rtt_max_s = 0.0;  ///< command sent -> echoing state arrived
+  double command_to_read_p50_s = 0.0, command_to_read_p99_s = 0.0;  ///< command sent -> its echo read by the loop
 };
 
 /// A robot. Called from one thread at a time: the life-cycle functions from the session's

@@ -12,7 +12,8 @@ namespace {
 
 constexpr const char* kNames[kCommandTypeCount] = {"pause",    "resume",     "step",       "reset",
                                                    "set_params", "drag_start", "drag_move", "drag_end",
-                                                   "disturb",  "move_object", "time_scale"};
+                                                   "disturb",  "move_object", "time_scale",
+                                                   "estop",    "recover"};
 
 Vec3 vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
@@ -134,8 +135,39 @@ std::optional<std::string> validate_command(const Model& model, const Command& c
       if (!std::isfinite(c.time_scale) || c.time_scale < kMinTimeScale || c.time_scale > kMaxTimeScale)
         return "scale must be a number in [0.01, 1]";
       return std::nullopt;
+    case CommandType::EStop:
+    case CommandType::Recover:
+      return std::nullopt;
   }
   return "unknown command type";
+}
+
+namespace {
+bool simulation_only(CommandType t) {
+  switch (t) {
+    case CommandType::Pause:
+    case CommandType::Step:
+    case CommandType::TimeScale:
+    case CommandType::MoveObject:
+    case CommandType::DragStart:
+    case CommandType::DragMove:
+    case CommandType::DragEnd:
+    case CommandType::Disturb:
+      return true;
+    default:
+      return false;
+  }
+}
+}  // namespace
+
+std::optional<std::string> validate_for_driver(const Command& c, bool physical, bool hardware) {
+  if (hardware && simulation_only(c.type))
+    return std::string(command_name(c.type)) +
+           " is refused on a hardware driver: pause, step, time scaling, moving the object, drag and disturbances "
+           "exist only in simulation";
+  if (!physical && (c.type == CommandType::EStop || c.type == CommandType::Recover))
+    return std::string(command_name(c.type)) + " needs a physical session (physics ode): without physics there is no driver";
+  return std::nullopt;
 }
 
 std::optional<std::string> validate_command(const Model& model, const SessionData& data, const Command& c) {
@@ -144,7 +176,16 @@ std::optional<std::string> validate_command(const Model& model, const SessionDat
 }
 
 void apply_command(const Model& model, SessionData& d, const Command& c) {
+  if (validate_for_driver(c, d.physics != nullptr, d.hardware())) return;  // the server refused it already
   switch (c.type) {
+    case CommandType::EStop:
+      if (Driver* driver = session_driver(d)) safety_estop(*driver, d.t_s, d.driver_state, d.safety);
+      publish_safety_notices(d);
+      return;
+    case CommandType::Recover:
+      if (Driver* driver = session_driver(d)) safety_recover(*driver, d.t_s, d.safety);
+      publish_safety_notices(d);
+      return;
     case CommandType::Pause:
       d.control.paused = true;
       d.control.steps_requested = 0;

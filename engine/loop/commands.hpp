@@ -26,8 +26,10 @@ enum class CommandType : std::uint8_t {
   Disturb,     ///< an impulse (N s) or a force (N) for `duration_s` at `point_world_m`
   MoveObject,  ///< kinematic move of the object to `position_m` (and `rpy_rad` when `has_rotation`)
   TimeScale,   ///< slow motion: `time_scale` in [kMinTimeScale, kMaxTimeScale]
+  EStop,       ///< emergency stop: the safety layer holds the robot and goes to FAULT
+  Recover,     ///< after a FAULT: INACTIVE, then ACTIVE at the next fresh state
 };
-inline constexpr int kCommandTypeCount = 11;
+inline constexpr int kCommandTypeCount = 13;
 
 /// The op name of a command type ("pause", "drag_start", ...).
 const char* command_name(CommandType type);
@@ -89,6 +91,11 @@ bool add_param(Command& command, std::string_view key, double value);
 /// parameter keys and scenarios. The message names the field and the problem; nullopt when valid.
 /// Safe to call from any thread.
 std::optional<std::string> validate_command(const Model& model, const Command& command);
+
+/// What a session's driver refuses: on a robot (`hardware`) pause, step, time scaling, moving
+/// the object, drag and disturbances (they exist only in a simulation); without physics (no
+/// driver) e-stop and recover. The message names the command and why; nullopt when allowed.
+std::optional<std::string> validate_for_driver(const Command& command, bool physical, bool hardware);
 
 /// The same checks; `data` is not read beyond what is immutable while the loop runs (see the
 /// note in the report: network threads call the model-only overload).

@@ -145,6 +145,7 @@ void SessionRunner::loop() {
 
 void SessionRunner::tick() {
   SessionData& d = *data_;
+  d.missed_deadlines_in_row = consecutive_.load(std::memory_order_relaxed);  // the driver watchdog's input
   Command c;
   for (int i = 0; i < kMaxCommandsPerTick && mailbox_.try_pop(c); ++i) apply_command(*model_, d, c);
 

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "engine/control/control.hpp"
+#include "engine/driver/simulation.hpp"
 #include "engine/world/world.hpp"
 
 namespace graspd::engine {
@@ -64,12 +65,46 @@ struct PhysicsData {
   double touching_since_s = -1.0;
   Vec3 lift_offset_m = Vec3::Zero();  ///< lift commanded so far
   Vec3 track_centre_m = Vec3::Zero();
+  std::unique_ptr<SimulationDriver> sim_driver;  ///< the world as a driver (unless on a robot)
 };
 
 SessionData::SessionData() = default;
 SessionData::~SessionData() = default;
 
 namespace {
+
+/// The driver at a (re)start: the simulation starts (again) at the start posture, measured as
+/// its first command; a robot is configured once (its state readable) and activated at its first
+/// fresh state; the plan then starts from where the robot is.
+void start_driver(const Model& model, SessionData& d) {
+  PhysicsData& p = *d.physics;
+  Driver& driver = *session_driver(d);
+  if (!d.hardware()) {
+    d.driver_state.joint_position_rad = p.q_target;
+    d.driver_state.joint_velocity_rad_s.setZero();
+    d.driver_state.received_s = d.t_s;
+    d.driver_state.sequence = std::max<std::uint64_t>(d.driver_state.sequence, 1);
+    d.safety.last_sequence = d.driver_state.sequence;
+    if (d.safety.state == SafetyState::Unconfigured) safety_configure(driver, d.t_s, d.safety);
+    if (d.safety.state == SafetyState::Inactive && d.safety.fault == SafetyFault::None && !d.safety.activation_requested)
+      safety_activate(driver, d.t_s, d.t_s, d.driver_state, d.safety);
+    else
+      safety_rearm(driver, d.t_s, d.driver_state, d.safety);
+    return;
+  }
+  if (d.safety.state == SafetyState::Unconfigured) {
+    if (!safety_configure(driver, d.t_s, d.safety)) throw std::runtime_error("driver: configure failed: " + d.safety.last_error);
+    d.safety.activation_requested = true;
+    if (driver.read(driver_clock_s(), d.driver_state) != DriverResult::Ok)
+      throw std::runtime_error("driver: the first read failed: " + driver.last_error());
+  }
+  if (d.driver_state.sequence > 0) {
+    // The robot is where it is: the arm's targets start there.
+    p.q_target = d.driver_state.joint_position_rad;
+    p.q_target_previous = p.q_target;
+    (void)model;
+  }
+}
 
 void apply_physics_setup(const Model& model, SessionData& d) {
   const SessionSetup& s = d.setup;
@@ -90,6 +125,14 @@ void apply_physics_setup(const Model& model, SessionData& d) {
     d.joint_position_measured_rad.setZero(model.robot.dof_count());
     d.joint_torque_Nm.setZero(model.robot.dof_count());
     d.grip_penetration_m.setZero(model.pad_count());
+    p.sim_driver = std::make_unique<SimulationDriver>(model, *p.world, p.state, p.rng, d.params);
+    const DriverInfo info = driver_info_for(model, s.params.dt_s);
+    if (p.sim_driver->init(info, "{}") != DriverResult::Ok) throw std::runtime_error(p.sim_driver->last_error());
+    resize_driver_state(info, d.driver_state);
+    resize_driver_command(info, d.driver_command);
+    SafetyConfig simulation;
+    simulation.count_missed_deadlines = false;  // the simulated robot waits for a late loop
+    init_safety(model, info, d.hardware() ? d.safety_config : simulation, s.params.dt_s, d.safety);
   }
   PhysicsData& p = *d.physics;
   const ObjectModel& object = model.objects[static_cast<size_t>(s.object)];
@@ -97,6 +140,7 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   p.q_target = robot_start_posture(model, s);
   p.q_target_previous = p.q_target;
   p.qd_target.setZero(model.robot.dof_count());
+  start_driver(model, d);
   p.world->set_params(d.params);
   p.world->reset(p.q_target, s.world_T_object);
   p.world->read(p.state);
@@ -106,7 +150,7 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   p.touching_since_s = -1.0;
   p.lift_offset_m.setZero();
   std::fill(p.was_touching.begin(), p.was_touching.end(), false);
-  forward_kinematics(model.robot, model.world_T_robot_base, p.q_target, p.true_kin);
+  forward_kinematics(model.robot, model.world_T_robot_base, p.q_target, p.true_kin);  // a robot: q_target is measured
   p.measured_kin = p.true_kin;
   // The planner starts from where the arm really puts the palm.
   d.hand.world_T_palm = p.true_kin.world_T_link[model.hand.palm_link];
@@ -120,6 +164,36 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   d.lift_start_s = -1.0;
   d.vision_frames = 0;
   d.vision_rejected = 0;
+}
+
+/// A robot's camera measurement, if one came with this tick's state (taken as exposed now: the
+/// robot's clock is not the session's).
+bool take_driver_vision(SessionData& d, VisionMeasurement& frame) {
+  if (!d.driver_state.vision_valid) return false;
+  d.driver_state.vision_valid = false;
+  frame = d.driver_state.vision;
+  frame.exposure_time_s = d.t_s;
+  frame.arrival_time_s = d.t_s;
+  return true;
+}
+
+/// The command stage's output through the safety layer to the driver: position targets (the
+/// arm's IK and the planned fingers), their velocities and the gravity feed-forward; in torque
+/// mode the loop's own PD torques. The simulation driver servos them as a robot would.
+void command_driver(const Model& model, SessionData& d) {
+  PhysicsData& p = *d.physics;
+  d.driver_command.position_rad = p.q_target;
+  d.driver_command.velocity_rad_s = p.qd_target;
+  if (d.safety.config.mode == CommandMode::Torque)
+    servo_torques(model, d.params, p.q_target, p.qd_target, d.joint_position_measured_rad,
+                  d.driver_state.joint_velocity_rad_s, p.gravity_ff, d.driver_command.torque_Nm);
+  else
+    d.driver_command.torque_Nm = p.gravity_ff;
+  d.safety.dt_s = d.params.dt_s;
+  safety_write(*session_driver(d), d.hardware() ? driver_clock_s() : d.t_s, d.t_s, d.driver_command, d.driver_state,
+               d.safety);
+  d.joint_torque_Nm = d.hardware() ? d.driver_state.joint_torque_Nm : p.sim_driver->applied_torque_Nm();
+  publish_safety_notices(d);
 }
 
 void apply_setup(const Model& model, SessionData& d) {
@@ -283,6 +357,9 @@ const char* event_name(EventType type) {
     case EventType::Release: return "release";
     case EventType::LiftStarted: return "lift_started";
     case EventType::PushApplied: return "push_applied";
+    case EventType::SafetyState: return "safety_state";
+    case EventType::WatchdogTrip: return "watchdog_trip";
+    case EventType::EStop: return "estop";
   }
   return "unknown";
 }
@@ -333,6 +410,50 @@ std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup
   return d;
 }
 
+std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup& setup, std::size_t recording_rows,
+                                          std::shared_ptr<Driver> driver, const SafetyConfig& safety_config) {
+  if (!driver) return make_session(model, setup, recording_rows);
+  if (!setup.physics) throw std::runtime_error("driver: a robot's driver needs a physical session (physics ode)");
+  auto d = std::make_unique<SessionData>();
+  d->hardware_driver = std::move(driver);
+  d->safety_config = safety_config;
+  d->setup = setup;
+  resize_planner(model, d->planner);
+  resize_contacts(model, d->truth_contacts);
+  d->events.reserve(kEventCapacity);
+  if (recording_rows == 0)
+    recording_rows = static_cast<std::size_t>(std::ceil(setup.duration_s / setup.params.dt_s)) + 2;
+  d->recording = Recording(recording_columns(model), recording_rows);
+  d->row_scratch.resize(d->recording.column_count());
+  apply_setup(model, *d);
+  return d;
+}
+
+Driver* session_driver(SessionData& d) {
+  if (d.hardware_driver) return d.hardware_driver.get();
+  return d.physics ? d.physics->sim_driver.get() : nullptr;
+}
+
+void publish_safety_notices(SessionData& d) {
+  drain_safety_notices(d.safety, [&](const SafetyNotice& n) {
+    const double t = d.t_s;
+    d.t_s = n.t_s;
+    switch (n.type) {
+      case SafetyNotice::Type::StateChanged:
+        log_event(d, EventType::SafetyState, Vec3(static_cast<double>(n.state), static_cast<double>(n.fault), 0));
+        break;
+      case SafetyNotice::Type::LimitHit:
+        log_event(d, EventType::LimitHit, Vec3(n.dof, n.value, n.limit), Vec3(static_cast<double>(n.kind), 0, 0));
+        break;
+      case SafetyNotice::Type::WatchdogTrip:
+        log_event(d, EventType::WatchdogTrip, Vec3(static_cast<double>(n.fault), n.value, n.limit));
+        break;
+      case SafetyNotice::Type::EStop: log_event(d, EventType::EStop); break;
+    }
+    d.t_s = t;
+  });
+}
+
 void reset_session(const Model& model, SessionData& d) {
   log_event(d, EventType::Reset);
   apply_setup(model, d);
@@ -362,15 +483,22 @@ void step_session(const Model& model, SessionData& d) {
   });
   timed(d, kStageSense, [&] {
     if (!phys) return;  // without physics the measurement is the true pose
-    WorldState& st = phys->state;
-    phys->world->read(st);
-    d.world_T_object_true = st.world_T_object;
-    d.object_on_table = st.object_on_table;
-    sense_encoders(p, phys->rng, st.joint_position_rad, d.joint_position_measured_rad);
-    sense_tactile(p, phys->rng, st.pads, d.tactile);
-    forward_kinematics(model.robot, model.world_T_robot_base, st.joint_position_rad, phys->true_kin);
-    vision_capture(model, p, phys->rng, d.t_s, st.world_T_object, phys->true_kin, phys->vision);
+    // Through the driver and its safety layer (watchdog): the simulation's encoder and tactile
+    // models on the world, or a robot's sensors.
+    safety_read(*session_driver(d), d.hardware() ? driver_clock_s() : d.t_s, d.t_s, d.missed_deadlines_in_row,
+                d.driver_state, d.safety);
+    d.joint_position_measured_rad = d.driver_state.joint_position_rad;
+    std::copy(d.driver_state.pads.begin(), d.driver_state.pads.end(), d.tactile.begin());
+    if (!d.hardware()) {
+      const WorldState& st = phys->state;  // what the simulation driver read: the truth
+      d.world_T_object_true = st.world_T_object;
+      d.object_on_table = st.object_on_table;
+      forward_kinematics(model.robot, model.world_T_robot_base, st.joint_position_rad, phys->true_kin);
+      vision_capture(model, p, phys->rng, d.t_s, st.world_T_object, phys->true_kin, phys->vision);
+    }
     forward_kinematics(model.robot, model.world_T_robot_base, d.joint_position_measured_rad, phys->measured_kin);
+    if (d.hardware()) phys->true_kin = phys->measured_kin;  // a robot has no other truth
+    publish_safety_notices(d);
   });
   timed(d, kStageEstimate, [&] {
     if (!phys) {
@@ -395,7 +523,7 @@ void step_session(const Model& model, SessionData& d) {
       if (d.t_s - e.last_vision_exposure_s > 3.0 / p.vision_rate_hz) e.twist *= std::max(0.0, 1.0 - 20.0 * p.dt_s);
     }
     phys->measured_palm_previous = palm_now;
-    if (vision_receive(d.t_s, phys->vision, phys->frame)) {
+    if (d.hardware() ? take_driver_vision(d, phys->frame) : vision_receive(d.t_s, phys->vision, phys->frame)) {
       // While the hand holds the object, a frame far from the carried estimate is an outlier
       // (the object is mostly hidden by the fingers then).
       const bool outlier = carried && e.initialised &&
@@ -490,9 +618,7 @@ void step_session(const Model& model, SessionData& d) {
       phys->qd_target = (phys->q_target - phys->q_target_previous) / p.dt_s;
       phys->q_target_previous = phys->q_target;
       gravity_torques(model, phys->measured_kin, Vec3(0, 0, -p.gravity_m_s2), phys->gravity_ff);
-      servo_torques(model, p, phys->q_target, phys->qd_target, d.joint_position_measured_rad,
-                    phys->state.joint_velocity_rad_s, phys->gravity_ff, d.joint_torque_Nm);
-      phys->world->set_joint_torques(d.joint_torque_Nm);
+      command_driver(model, d);
       compute_contacts(model, phys->true_kin, object, d.world_T_object_true, d.truth_contacts);
       d.palm_tracking_error_m = (phys->true_kin.world_T_link[model.hand.palm_link].translation_m -
                                  d.hand.world_T_palm.translation_m).norm();
@@ -501,7 +627,9 @@ void step_session(const Model& model, SessionData& d) {
   });
   bool fault = false;
   timed(d, kStageStep, [&] {
-    if (phys) {
+    if (phys && d.hardware()) {
+      // A robot moves on its own; there is nothing to step.
+    } else if (phys) {
       apply_disturbances_to_world(object, p, d);
       phys->world->step(p.dt_s);
       fault = !phys->world->finite();

@@ -11,6 +11,7 @@
 #include "engine/grasp/planner.hpp"
 #include "engine/grasp/virtual_object.hpp"
 #include "engine/loop/recording.hpp"
+#include "engine/safety/safety.hpp"
 #include "engine/sensors/sensors.hpp"
 
 namespace graspd::engine {
@@ -30,11 +31,14 @@ enum class EventType {
   ParamsChanged,
   Paused,
   Resumed,
-  LimitHit,         ///< a safety or step limit clamped a command; values: dof, value
+  LimitHit,         ///< a safety limit started to clamp a command; values: dof, requested value, limit, LimitKind
   Touch,            ///< a pad started touching; values[0]: pad index
   Release,          ///< a pad stopped touching; values[0]: pad index
   LiftStarted,
   PushApplied,      ///< scenario push; values: impulse (N s)
+  SafetyState,      ///< the safety layer changed state; values: SafetyState, SafetyFault (codes)
+  WatchdogTrip,     ///< values: SafetyFault code, bad cycles in a row, age of the latest state (s)
+  EStop,            ///< the emergency stop; the robot holds, the safety layer is in FAULT
 };
 const char* event_name(EventType type);
 
@@ -156,6 +160,16 @@ struct SessionData {
   std::int64_t vision_rejected = 0;  ///< frames rejected as outliers while the object was held
   double palm_tracking_error_m = 0.0;            ///< commanded vs measured palm
 
+  // The driver between the loop and the joints (physical sessions) and the safety layer on it:
+  // the simulation's (PhysicsData) unless a robot's driver was given to make_session.
+  std::shared_ptr<Driver> hardware_driver;  ///< a robot (a plugin's driver); null: the simulation
+  SafetyConfig safety_config;   ///< of the robot's driver (the simulation's is fixed)
+  DriverState driver_state;     ///< this tick's read
+  DriverCommand driver_command; ///< the planner's command, before the safety layer
+  SafetyData safety;
+  std::int64_t missed_deadlines_in_row = 0;  ///< set by the runner before each tick
+  bool hardware() const { return hardware_driver != nullptr; }
+
   std::vector<Event> events;    ///< capacity reserved; `events_dropped` counts overflow
   std::size_t events_dropped = 0;
   Recording recording;
@@ -170,6 +184,19 @@ std::vector<std::string> recording_columns(const Model& model);
 /// of telemetry are kept (default: the whole run).
 std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup& setup,
                                           std::size_t recording_rows = 0);
+
+/// A session on a robot: `driver` has been through init (load_driver_plugin); make_session
+/// configures it (communication up, state readable: blocks until then or fails) and requests
+/// activation, which happens at the first fresh state. Needs setup.physics. Throws
+/// std::runtime_error naming the driver and the problem.
+std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup& setup, std::size_t recording_rows,
+                                          std::shared_ptr<Driver> driver, const SafetyConfig& safety_config);
+
+/// The driver of a physical session (the simulation's or the robot's); null without physics.
+Driver* session_driver(SessionData& data);
+
+/// The safety layer's notices as events (the loop does it every tick; commands after e-stop and recover).
+void publish_safety_notices(SessionData& data);
 
 /// Back to the setup's initial state (keeps buffers and the recording; logs a Reset event).
 void reset_session(const Model& model, SessionData& data);

@@ -65,6 +65,14 @@ void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
     s.disturbance_force_N[u] = d.disturbance_force_N[i];
   }
   s.disturbance_count = d.disturbance_count;
+  s.driver_present = d.physics != nullptr;
+  s.driver_hardware = d.hardware();
+  s.safety_state = d.safety.state;
+  s.safety_fault = d.safety.fault;
+  s.safety_trips = d.safety.trips;
+  s.limit_hits = d.safety.limit_hits;
+  s.watchdog_bad_cycles = d.safety.bad_cycles;
+  s.driver_state_age_s = d.safety.state_age_s;
   s.stage_last_s = d.timing.last_s;
   s.stage_total_s = d.timing.total_s;
   s.events_dropped = d.events_dropped;

@@ -55,6 +55,15 @@ struct Snapshot {
   std::array<double, kStageCount> stage_total_s{};
   std::size_t events_dropped = 0;
   LoopTiming loop;
+  /// The driver's safety layer (physical sessions; `driver_present` false without physics).
+  bool driver_present = false;
+  bool driver_hardware = false;
+  SafetyState safety_state = SafetyState::Unconfigured;
+  SafetyFault safety_fault = SafetyFault::None;
+  std::int64_t safety_trips = 0;
+  std::array<std::int64_t, kLimitKindCount> limit_hits{};  ///< LimitKind order
+  int watchdog_bad_cycles = 0;
+  double driver_state_age_s = 0;
 };
 
 /// A snapshot sized for `model`.

@@ -154,6 +154,12 @@ void limit(SafetyData& s, double t_s, int dof, LimitKind kind, bool binds, doubl
   notify(s, n);
 }
 
+/// |x| beyond `limit` by more than rounding (a planner that respects a limit exactly is not clamped).
+bool beyond(double x_abs, double limit) { return x_abs > limit * (1.0 + 1e-9) + 1e-12; }
+bool outside(double q, const JointLimit& l) {
+  return l.upper > l.lower && (q < l.lower - 1e-9 * (1.0 + std::abs(l.lower)) || q > l.upper + 1e-9 * (1.0 + std::abs(l.upper)));
+}
+
 bool has_state(const DriverState& st) { return st.received_s >= 0.0 && st.sequence > 0; }
 
 /// The limited command for one position-mode dof.
@@ -171,27 +177,27 @@ void filter_position(SafetyData& s, double t_s, int dof, double q_des, double v_
   const double q_prev = s.previous_position_rad[i], v_prev = s.previous_velocity_rad_s[i];
   double v = (q - q_prev) / dt;
   bool moved = false;
-  const bool v_binds = l.velocity > 0 && std::abs(v) > l.velocity;
-  limit(s, t_s, dof, LimitKind::Velocity, v_binds || (l.velocity > 0 && std::abs(v_des) > l.velocity), v, l.velocity);
+  const bool v_binds = l.velocity > 0 && beyond(std::abs(v), l.velocity);
+  limit(s, t_s, dof, LimitKind::Velocity, v_binds || (l.velocity > 0 && beyond(std::abs(v_des), l.velocity)), v, l.velocity);
   if (v_binds) {
     v = std::copysign(l.velocity, v);
     moved = true;
   }
-  const bool a_binds = l.acceleration > 0 && std::abs(v - v_prev) > l.acceleration * dt;
+  const bool a_binds = l.acceleration > 0 && beyond(std::abs(v - v_prev), l.acceleration * dt);
   limit(s, t_s, dof, LimitKind::Acceleration, a_binds, (v - v_prev) / dt, l.acceleration);
   if (a_binds) {
     v = v_prev + std::copysign(l.acceleration * dt, v - v_prev);
     moved = true;
   }
   if (moved) q = q_prev + v * dt;
-  const bool p_binds = l.upper > l.lower && (q < l.lower || q > l.upper);
+  const bool p_binds = outside(q, l);
   limit(s, t_s, dof, LimitKind::Position, p_binds, q, q < l.lower ? l.lower : l.upper);
   if (p_binds) {
     q = std::clamp(q, l.lower, l.upper);
     v = (q - q_prev) / dt;
   }
-  if (l.velocity > 0) v_des = std::clamp(v_des, -l.velocity, l.velocity);
-  const bool t_binds = l.effort > 0 && std::abs(tau) > l.effort;
+  if (l.velocity > 0 && beyond(std::abs(v_des), l.velocity)) v_des = std::copysign(l.velocity, v_des);
+  const bool t_binds = l.effort > 0 && beyond(std::abs(tau), l.effort);
   limit(s, t_s, dof, LimitKind::Torque, t_binds, tau, l.effort);
   if (t_binds) tau = std::copysign(l.effort, tau);
   s.out.position_rad[i] = q;
@@ -208,20 +214,20 @@ void filter_velocity(SafetyData& s, double t_s, int dof, double v_des, double ta
   const double dt = s.dt_s;
   double v = v_des;
   const double v_prev = s.previous_velocity_rad_s[i];
-  const bool v_binds = l.velocity > 0 && std::abs(v) > l.velocity;
+  const bool v_binds = l.velocity > 0 && beyond(std::abs(v), l.velocity);
   limit(s, t_s, dof, LimitKind::Velocity, v_binds, v, l.velocity);
   if (v_binds) v = std::copysign(l.velocity, v);
-  const bool a_binds = l.acceleration > 0 && std::abs(v - v_prev) > l.acceleration * dt;
+  const bool a_binds = l.acceleration > 0 && beyond(std::abs(v - v_prev), l.acceleration * dt);
   limit(s, t_s, dof, LimitKind::Acceleration, a_binds, (v - v_prev) / dt, l.acceleration);
   if (a_binds) v = v_prev + std::copysign(l.acceleration * dt, v - v_prev);
   double q = s.previous_position_rad[i] + v * dt;
-  const bool p_binds = l.upper > l.lower && (q < l.lower || q > l.upper);
+  const bool p_binds = outside(q, l);
   limit(s, t_s, dof, LimitKind::Position, p_binds, q, q < l.lower ? l.lower : l.upper);
   if (p_binds) {
     q = std::clamp(q, l.lower, l.upper);
     v = 0.0;
   }
-  const bool t_binds = l.effort > 0 && std::abs(tau) > l.effort;
+  const bool t_binds = l.effort > 0 && beyond(std::abs(tau), l.effort);
   limit(s, t_s, dof, LimitKind::Torque, t_binds, tau, l.effort);
   if (t_binds) tau = std::copysign(l.effort, tau);
   s.out.position_rad[i] = q;
@@ -234,10 +240,10 @@ void filter_velocity(SafetyData& s, double t_s, int dof, double v_des, double ta
 /// Torque mode: the torque limit, and no torque pushing a joint further past a position limit.
 void filter_torque(SafetyData& s, double t_s, int dof, double tau, double q_measured, const JointLimit& l) {
   const auto i = static_cast<Eigen::Index>(dof);
-  const bool t_binds = l.effort > 0 && std::abs(tau) > l.effort;
+  const bool t_binds = l.effort > 0 && beyond(std::abs(tau), l.effort);
   limit(s, t_s, dof, LimitKind::Torque, t_binds, tau, l.effort);
   if (t_binds) tau = std::copysign(l.effort, tau);
-  const bool outward = l.upper > l.lower && ((q_measured > l.upper && tau > 0) || (q_measured < l.lower && tau < 0));
+  const bool outward = outside(q_measured, l) && ((q_measured > l.upper && tau > 0) || (q_measured < l.lower && tau < 0));
   limit(s, t_s, dof, LimitKind::Position, outward, q_measured, q_measured > l.upper ? l.upper : l.lower);
   if (outward) tau = 0.0;
   s.out.position_rad[i] = q_measured;

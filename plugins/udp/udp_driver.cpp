@@ -9,6 +9,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <linux/net_tstamp.h>
+#include <time.h>
+
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -100,6 +103,10 @@ class UdpDriver final : public Driver {
     // connect(): the kernel then drops datagrams from anyone but the controller.
     if (::connect(fd_, reinterpret_cast<sockaddr*>(&peer_), sizeof peer_) != 0)
       return fail("connect to " + peer_text() + ": " + std::strerror(errno));
+    // Kernel receive timestamps: the round trip is measured to the packet's arrival, not to the
+    // loop tick that reads it.
+    const int on = 1;
+    kernel_stamps_ = ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) == 0;
     // Hello until the controller answers (state readable), or the timeout.
     const double deadline = driver_clock_s() + connect_timeout_s_;
     while (driver_clock_s() < deadline) {
@@ -182,6 +189,8 @@ class UdpDriver final : public Driver {
     s.rtt_p50_s = rtt_.quantile(0.5);
     s.rtt_p99_s = rtt_.quantile(0.99);
     s.rtt_max_s = rtt_.max_s();
+    s.command_to_read_p50_s = to_loop_.quantile(0.5);
+    s.command_to_read_p99_s = to_loop_.quantile(0.99);
     return s;
   }
 
@@ -191,6 +200,20 @@ class UdpDriver final : public Driver {
     return DriverResult::Error;
   }
   std::string peer_text() const { return host_ + ":" + std::to_string(port_); }
+  static std::int64_t realtime_ns() {
+    timespec ts{};
+    ::clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+  }
+  static std::int64_t arrival_realtime_ns(msghdr& msg) {
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c))
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts;
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+      }
+    return -1;
+  }
   void close_socket() {
     if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
@@ -201,6 +224,7 @@ class UdpDriver final : public Driver {
     command_.sequence = ++sent_sequence_;
     command_.host_time_ns = to_ns(now_s);
     command_.last_state_sequence = have_state_ ? latest_.sequence : 0;
+    sent_realtime_ns_[command_.sequence % sent_realtime_ns_.size()] = {command_.sequence, realtime_ns()};
     const std::size_t n = udp::encode(command_, buffer_);
     const ssize_t sent = ::send(fd_, buffer_.data(), n, MSG_DONTWAIT);
     if (sent == static_cast<ssize_t>(n)) {
@@ -215,7 +239,13 @@ class UdpDriver final : public Driver {
   int drain(double now_s) {
     int accepted = 0;
     for (int guard = 0; guard < 256; ++guard) {
-      const ssize_t n = ::recv(fd_, buffer_.data(), buffer_.size(), MSG_DONTWAIT);
+      iovec iov{buffer_.data(), buffer_.size()};
+      msghdr msg{};
+      msg.msg_iov = &iov;
+      msg.msg_iovlen = 1;
+      msg.msg_control = control_.data();
+      msg.msg_controllen = control_.size();
+      const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
       if (n < 0) {
         // ECONNREFUSED: an ICMP "port unreachable" from an earlier send (the controller is not
         // up yet, or stopped); the watchdog judges the silence, the link itself is fine.
@@ -238,7 +268,12 @@ class UdpDriver final : public Driver {
         stats_.states_lost += static_cast<std::int64_t>(incoming_.sequence - latest_.sequence - 1);
       if (incoming_.echo_command_sequence > echoed_ && incoming_.echo_host_time_ns > 0) {
         echoed_ = incoming_.echo_command_sequence;
-        rtt_.add(now_s - static_cast<double>(incoming_.echo_host_time_ns) * 1e-9);
+        // Send to kernel arrival (both CLOCK_REALTIME) when the kernel stamped it, else to now.
+        const auto& sent = sent_realtime_ns_[echoed_ % sent_realtime_ns_.size()];
+        const std::int64_t arrival = kernel_stamps_ ? arrival_realtime_ns(msg) : -1;
+        if (arrival > 0 && sent.first == echoed_) rtt_.add(static_cast<double>(arrival - sent.second) * 1e-9);
+        else rtt_.add(now_s - static_cast<double>(incoming_.echo_host_time_ns) * 1e-9);
+        to_loop_.add(now_s - static_cast<double>(incoming_.echo_host_time_ns) * 1e-9);
       }
       latest_ = incoming_;
       latest_received_s_ = now_s;
@@ -261,7 +296,10 @@ class UdpDriver final : public Driver {
   udp::CommandPacket command_;
   udp::StatePacket latest_, incoming_;
   std::array<std::uint8_t, udp::kMaxPacketBytes> buffer_{};
-  RttHistogram rtt_;
+  RttHistogram rtt_, to_loop_;
+  bool kernel_stamps_ = false;
+  std::array<std::pair<std::uint64_t, std::int64_t>, 64> sent_realtime_ns_{};  ///< sequence, CLOCK_REALTIME at send
+  alignas(cmsghdr) std::array<std::uint8_t, 128> control_{};
   DriverStatistics stats_;
   std::string error_;
 };
