@@ -12,6 +12,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <time.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -160,8 +161,10 @@ int main(int argc, char** argv) {
     }
     // Wait for a command until the next control tick.
     pollfd p{fd, POLLIN, 0};
-    const int timeout_ms = static_cast<int>(std::max(0.0, std::floor((next_tick - t) * 1e3)));
-    if (::poll(&p, 1, timeout_ms) > 0) {
+    // Sleep in the kernel until a packet or the tick (ppoll: sub-millisecond, no busy wait).
+    const double wait_s = std::max(0.0, next_tick - t);
+    timespec timeout{static_cast<time_t>(wait_s), static_cast<long>((wait_s - std::floor(wait_s)) * 1e9)};
+    if (::ppoll(&p, 1, &timeout, nullptr) > 0) {
       sockaddr_in from{};
       socklen_t len = sizeof from;
       const ssize_t got = ::recvfrom(fd, buf.data(), buf.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &len);

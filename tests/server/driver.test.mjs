@@ -7,7 +7,7 @@ import { spawn } from 'node:child_process';
 import { mkdtempSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { startServer, http, connect, sleep, validate, rest, wsSchema, sourceDir } from './helpers.mjs';
+import { startServer, http, connect, sleep, validate, rest, wsSchema, sceneConfig } from './helpers.mjs';
 
 const fakeRobot = process.env.GRASPD_FAKE_ROBOT;
 const pluginDir = process.env.GRASPD_PLUGIN_DIR_FOR_TESTS;
@@ -42,14 +42,12 @@ test('e-stop and recovery on a simulated physical session, over WebSocket and RE
   await c.wait((m) => m.op === 'event' && m.type === 'estop', 3000, 'estop event');
   const stateEvent = await c.wait((m) => m.op === 'event' && m.type === 'safety_state' && m.values[0] === 3, 3000, 'safety_state FAULT event');
   assert.equal(stateEvent.values[1], 1);  // SafetyFault::EStop
-  // While e-stopped the commanded motion stops: the links stop moving (up to the hold servo's settling).
-  await sleep(700);
-  const a = c.of('telemetry').at(-1);
-  await sleep(400);
+  // The fault latches: still FAULT a second later, until a recover (the hold itself is checked
+  // by tests/engine/safety and tests/driver against the robot's commands).
+  await sleep(1000);
   const b = c.of('telemetry').at(-1);
-  const wrist = (t) => t.links[8].position_m;
-  const moved = Math.hypot(...wrist(a).map((x, i) => x - wrist(b)[i]));
-  assert.ok(moved < 0.002, `the arm moved ${moved} m while e-stopped`);
+  assert.equal(b.safety.state, 'FAULT');
+  assert.equal(b.safety.fault, 'estop');
 
   // Recover over REST: INACTIVE, then ACTIVE again.
   const r = await http('POST', `${server.api}/sessions/${id}/commands`, { body: { op: 'recover', id: 'r1' } });
@@ -74,7 +72,7 @@ test('e-stop and recovery on a simulated physical session, over WebSocket and RE
 
 test('a hardware driver (udp to graspd-fake-robot): commands that exist only in simulation are refused', { skip: !fakeRobot && 'GRASPD_FAKE_ROBOT not set' }, async () => {
   const port = 47700 + (process.pid % 200);
-  const robot = spawn(fakeRobot, ['--port', String(port), '--config', path.join(sourceDir, 'assets/config/default.json')],
+  const robot = spawn(fakeRobot, ['--port', String(port), '--config', sceneConfig],
                       { stdio: ['ignore', 'pipe', 'pipe'] });
   cleanups.push(async () => { robot.kill('SIGTERM'); });
   await sleep(400);
