@@ -396,7 +396,11 @@ void safety_read(Driver& driver, double now_s, double t_s, std::int64_t missed_d
   if (s.state != SafetyState::Active) return;
   const bool late = s.config.count_missed_deadlines && missed_deadlines_in_row > 0;
   s.bad_cycles = (!fresh || late) ? s.bad_cycles + 1 : 0;
-  if (has_state(st) && s.state_age_s > s.config.max_state_age_s) safety_trip(driver, t_s, SafetyFault::StaleState, st, s);
+  // A stalled loop is as stale as a silent robot (the watchdog's "stale" covers both): the robot
+  // ran on an old command that long.
+  const double command_gap_s = s.out.sequence > 0 ? now_s - s.out.stamp_s : 0.0;
+  if ((has_state(st) && s.state_age_s > s.config.max_state_age_s) || command_gap_s > s.config.max_state_age_s)
+    safety_trip(driver, t_s, SafetyFault::StaleState, st, s);
   else if (s.bad_cycles >= s.config.watchdog_cycles) safety_trip(driver, t_s, SafetyFault::MissedCycles, st, s);
 }
 
