@@ -8,7 +8,7 @@
 FROM debian:bookworm AS build
 ENV DEBIAN_FRONTEND=noninteractive
 
-# Node 20 and npm, for the web client (web/) later: taken from the official Node image (same
+# Node 20 and npm, for the web client (web/): taken from the official Node image (same
 # Debian release) instead of a download at build time: the node binary and npm's lib folder,
 # with the npm/npx links that image has.
 COPY --from=node:20-bookworm-slim /usr/local/bin/node /usr/local/bin/
@@ -21,8 +21,10 @@ RUN ln -s ../lib/node_modules/npm/bin/npm-cli.js /usr/local/bin/npm \
 # folder, and the runtime stage puts the assets at that same path.
 WORKDIR /opt/graspd
 
-# Packages first, in their own layer, so that a source change does not reinstall them.
+# Packages first, in their own layer, so that a source change does not reinstall them: the Debian
+# packages (chromium too, for the browser tests) and the web client's npm packages (npm ci).
 COPY scripts/setup.sh scripts/setup.sh
+COPY web/package.json web/package-lock.json web/
 RUN bash scripts/setup.sh
 
 COPY . .
@@ -35,7 +37,7 @@ FROM build AS test
 RUN bash scripts/test.sh
 CMD ["bash", "scripts/test.sh"]
 
-# ---- runtime: the graspd binary, its shared libraries and the assets ------------------------
+# ---- runtime: the graspd binary, its shared libraries, the assets and the web client -------
 FROM debian:bookworm-slim AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
 # The runtime libraries: the Debian packages that hold what the built binary loads (ldd).
@@ -46,10 +48,11 @@ RUN apt-get update \
  && useradd --system --create-home graspd
 COPY --from=build /opt/graspd/build/server/graspd /usr/local/bin/graspd
 COPY --from=build /opt/graspd/assets /opt/graspd/assets
+COPY --from=build /opt/graspd/web/dist /opt/graspd/web/dist
 WORKDIR /opt/graspd
 USER graspd
 ENTRYPOINT ["graspd"]
 # The server on all interfaces: graspd refuses a non-loopback address without a token, so run
 # the image with `-e GRASPD_TOKEN=...` (control needs it; watchers may connect read-only).
 EXPOSE 8080
-CMD ["serve", "--host", "0.0.0.0", "--port", "8080"]
+CMD ["serve", "--host", "0.0.0.0", "--port", "8080", "--web", "/opt/graspd/web/dist"]

@@ -11,7 +11,7 @@ PACKAGES=(
   libboost-dev libboost-system-dev libboost-filesystem-dev libboost-program-options-dev
   nlohmann-json3-dev libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  # LATER (browser tests): chromium goes here.
+  chromium  # the browser tests (tests/web) drive Debian's chromium with playwright-core
 )
 
 cd "$(dirname "$0")/.."
@@ -61,7 +61,21 @@ install_apt_packages() {
 
 install_apt_packages
 
-# --- LATER (web/): node packages for the browser client, e.g. `npm ci --prefix web`, go here.
-#     Node 20 and npm are expected on the machine already.
+# --- the web client's npm packages (web/package-lock.json), when they are missing or older than
+#     the lock file. Node 20 and npm are expected on the machine already.
+install_web_packages() {
+  [[ -f web/package-lock.json ]] || return 0  # (the Docker package layer may come without web/)
+  if ! command -v npm >/dev/null 2>&1; then
+    log "npm not found: install Node 20 and npm to build the web client" >&2
+    return 1
+  fi
+  if [[ -f web/node_modules/.package-lock.json && ! web/package-lock.json -nt web/node_modules/.package-lock.json ]]; then
+    log "web/node_modules is up to date"
+    return 0
+  fi
+  log "installing the web client's npm packages (npm ci --prefix web)"
+  npm ci --prefix web --no-audit --no-fund
+}
+install_web_packages
 
 log "done"

@@ -15,4 +15,11 @@ echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=error
 
-# --- LATER: further test suites (web/ client, browser tests) go here.
+# The browser client: its unit tests (Vitest: protocol handling, plot buffers, reconnects), then
+# the end-to-end tests in headless Debian chromium against a real graspd serve (tests/web).
+echo "test: web client unit tests (vitest)"
+npm test --prefix web
+echo "test: browser end-to-end tests (headless chromium, screenshots in $BUILD_DIR/screenshots)"
+GRASPD_BIN="$BUILD_DIR/server/graspd" GRASPD_WEB_DIST="$PWD/web/dist" \
+GRASPD_SCREENSHOTS="$BUILD_DIR/screenshots" GRASPD_WEB_FIGURES="$BUILD_DIR/web_figures.json" \
+  node --test --test-concurrency=1 tests/web/

@@ -1,0 +1,267 @@
+// The live plots (uPlot), each over a rolling 10 s window of session time: Fig. 12
+// (eps_grasp and eps_contact), the eight evaluation components, the contact distances, the
+// finger and arm joints (Fig. 11), and the loop's timing with its missed ticks. Buffers fill
+// from telemetry (and, at connect, from the hello's 10 s history); the plots redraw at display
+// rate when something new came in. Pausing freezes what is shown while the buffers keep filling.
+
+import uPlot from 'uplot';
+import 'uplot/dist/uPlot.min.css';
+import { armJointValues, armJoints } from './kinematics';
+import { RollingBuffer } from './plotbuffer';
+import type { Hello, SceneJoint, Telemetry, Timing } from './protocol';
+
+export const WINDOW_S = 10;
+const CAPACITY = 2048; // > 10 s at 120 Hz
+
+const palette = ['#4cc9f0', '#f72585', '#ffd166', '#06d6a0', '#f77f00', '#9b5de5', '#e9ecef', '#90be6d', '#ef476f', '#118ab2'];
+
+export interface PlotSpec {
+  id: string;
+  title: string;
+  unit: string;
+  log: boolean;
+  names: string[];
+  /// A row of values from one telemetry frame (or timing frame for the timing plot).
+  fromTelemetry?: (t: Telemetry) => (number | null)[];
+  fromTiming?: (t: Timing) => (number | null)[];
+  /// Columns of the hello history that hold the same series (for the prefill), or null.
+  historyColumns?: (string | null)[];
+  /// Series drawn on a second (right) axis.
+  rightAxis?: number[];
+  rightUnit?: string;
+}
+
+/// The plot specifications for one session's scene (pads, joints) from its hello.
+export function plotSpecs(hello: Hello): PlotSpec[] {
+  const scene = hello.scene;
+  const evalNames = scene.evaluation_names;
+  const pads = scene.pads.map((p) => p.name);
+  const fingerJoints = scene.finger_joints;
+  const arm: SceneJoint[] = armJoints(scene.robot.joints, fingerJoints);
+  const mm = (x: number | null | undefined) => (typeof x === 'number' ? x * 1000 : null);
+  return [
+    {
+      id: 'fig12',
+      title: 'Fig. 12: ε_grasp and ε_contact',
+      unit: '',
+      log: true,
+      names: ['eps_grasp', 'eps_contact', 'eps_contact (true pose)'],
+      fromTelemetry: (t) => [t.eps.grasp, t.eps.contact, t.eps.contact_true],
+      historyColumns: ['eps_grasp', 'eps_contact', 'eps_contact_true'],
+    },
+    {
+      id: 'components',
+      title: 'evaluation components',
+      unit: '',
+      log: true,
+      names: evalNames,
+      fromTelemetry: (t) => evalNames.map((n) => t.eps[n] ?? null),
+      historyColumns: evalNames,
+    },
+    {
+      id: 'distances',
+      title: 'contact distances l_k',
+      unit: 'mm',
+      log: false,
+      names: pads,
+      fromTelemetry: (t) => pads.map((_, k) => mm(t.contact_distance_m[k])),
+      historyColumns: pads.map(() => null), // the history is in metres: converted in prefill
+    },
+    {
+      id: 'fingers',
+      title: 'finger joints θ',
+      unit: 'rad',
+      log: false,
+      names: fingerJoints,
+      fromTelemetry: (t) => fingerJoints.map((_, i) => t.theta_rad[i] ?? null),
+      historyColumns: fingerJoints.map((j) => `q_${j}`),
+    },
+    {
+      id: 'arm',
+      title: 'arm joints',
+      unit: 'rad',
+      log: false,
+      names: arm.map((j) => j.name),
+      fromTelemetry: (t) => armJointValues(arm, t.links),
+    },
+    {
+      id: 'timing',
+      title: 'loop timing',
+      unit: 'µs',
+      log: false,
+      names: ['tick cost (mean)', 'lateness p50', 'lateness p99', 'missed ticks'],
+      fromTiming: (t) => [t.loop.tick_cost_mean_s * 1e6, t.loop.lateness_p50_s * 1e6, t.loop.lateness_p99_s * 1e6, t.loop.missed_ticks],
+      rightAxis: [3],
+      rightUnit: 'ticks',
+    },
+  ];
+}
+
+interface LivePlot {
+  spec: PlotSpec;
+  buffer: RollingBuffer;
+  plot: uPlot;
+  dirty: boolean;
+  el: HTMLElement;
+}
+
+export class Plots {
+  private plots: LivePlot[] = [];
+  paused = false;
+  /// Redraws per plot since the page loaded (automation reads it: plots advance).
+  redraws = 0;
+  private resizeObserver: ResizeObserver;
+
+  constructor(private container: HTMLElement) {
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(container);
+  }
+
+  build(hello: Hello): void {
+    for (const p of this.plots) p.plot.destroy();
+    this.container.innerHTML = '';
+    this.plots = [];
+    for (const spec of plotSpecs(hello)) {
+      const el = document.createElement('div');
+      el.className = 'plot';
+      el.dataset.plot = spec.id;
+      this.container.appendChild(el);
+      const buffer = new RollingBuffer(spec.names.length, CAPACITY, spec.log);
+      const right = new Set(spec.rightAxis ?? []);
+      const opts: uPlot.Options = {
+        title: spec.unit ? `${spec.title} (${spec.unit})` : spec.title,
+        width: Math.max(200, this.container.clientWidth - 8),
+        height: 150,
+        pxAlign: 0,
+        cursor: { drag: { x: false, y: false }, points: { size: 5 } },
+        legend: { show: true, live: true },
+        scales: {
+          x: { time: false },
+          y: spec.log ? { distr: 3, log: 10 } : { auto: true },
+          ...(right.size ? { r: { auto: true } } : {}),
+        },
+        axes: [
+          { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, values: (_u, vals) => vals.map((v) => `${v.toFixed(1)}`), size: 28 },
+          { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, size: 58, values: spec.log ? (_u, vals) => vals.map((v) => (v === null ? '' : v.toExponential(0))) : undefined },
+          ...(right.size ? [{ scale: 'r', side: 1, stroke: '#aab', grid: { show: false }, size: 44 } as uPlot.Axis] : []),
+        ],
+        series: [
+          { label: 't (s)', value: (_u, v) => (v === null || v === undefined ? '' : v.toFixed(3)) },
+          ...spec.names.map(
+            (name, i): uPlot.Series => ({
+              label: name,
+              stroke: palette[i % palette.length],
+              width: 1.4,
+              scale: right.has(i) ? 'r' : 'y',
+              spanGaps: false,
+              points: { show: false },
+              value: (_u, v) => (v === null || v === undefined ? '–' : spec.log ? v.toExponential(2) : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3)),
+            }),
+          ),
+        ],
+      };
+      const plot = new uPlot(opts, [[], ...spec.names.map(() => [])] as uPlot.AlignedData, el);
+      this.plots.push({ spec, buffer, plot, dirty: false, el });
+    }
+    this.prefill(hello);
+  }
+
+  /// Fills the buffers from the hello's history (the last 10 s at 50 Hz), so that a tab that
+  /// joins a running session shows the recent past at once.
+  private prefill(hello: Hello): void {
+    const cols = hello.history.columns;
+    const index = new Map(cols.map((c, i) => [c, i]));
+    const tcol = index.get('t');
+    if (tcol === undefined) return;
+    const pads = hello.scene.pads.map((p) => p.name);
+    for (const p of this.plots) {
+      let columnOf: ((row: (number | null)[]) => (number | null)[]) | null = null;
+      if (p.spec.id === 'distances') {
+        const ix = pads.map((n) => index.get(`l_${n}`));
+        columnOf = (row) => ix.map((i) => (i === undefined || row[i] === null ? null : (row[i] as number) * 1000));
+      } else if (p.spec.historyColumns) {
+        const ix = p.spec.historyColumns.map((c) => (c === null ? undefined : index.get(c)));
+        if (ix.every((i) => i === undefined)) continue;
+        columnOf = (row) => ix.map((i) => (i === undefined ? null : row[i]));
+      }
+      if (!columnOf) continue;
+      for (const row of hello.history.rows) {
+        const t = row[tcol];
+        if (typeof t === 'number') p.buffer.push(t, columnOf(row));
+      }
+      p.dirty = true;
+    }
+  }
+
+  addTelemetry(t: Telemetry): void {
+    for (const p of this.plots)
+      if (p.spec.fromTelemetry && p.buffer.push(t.t_s, p.spec.fromTelemetry(t))) p.dirty = true;
+  }
+
+  addTiming(t: Timing): void {
+    for (const p of this.plots) if (p.spec.fromTiming && p.buffer.push(t.t_s, p.spec.fromTiming(t))) p.dirty = true;
+  }
+
+  setPaused(paused: boolean): void {
+    this.paused = paused;
+    for (const p of this.plots) {
+      if (paused) p.buffer.freeze(WINDOW_S);
+      else p.buffer.unfreeze();
+      p.dirty = true;
+    }
+  }
+
+  private next = 0;
+  /// Redraws the plots that changed (called once per animation frame); at most `budget` of them
+  /// per call, round robin (slow frames: each frame redraws a few plots, not all six).
+  draw(budget = Infinity): void {
+    const n = this.plots.length;
+    let drawn = 0;
+    for (let k = 0; k < n && drawn < budget; ++k) {
+      const p = this.plots[(this.next + k) % n];
+      if (!p.dirty) continue;
+      ++drawn;
+      this.next = (this.next + k + 1) % n;
+      p.dirty = false;
+      if (this.paused && !p.buffer.isFrozen) continue;
+      const data = p.buffer.data(WINDOW_S);
+      p.plot.setData(data as uPlot.AlignedData, false);
+      const xs = data[0];
+      const end = xs.length ? xs[xs.length - 1] : 0;
+      // A 10 s wide window; during the first 10 s of a session it starts at 0.
+      const min = Math.max(0, end - WINDOW_S);
+      p.plot.setScale('x', { min, max: min + WINDOW_S });
+      // Without the cursor on the plot, the legend shows the newest values.
+      if (xs.length && (p.plot.cursor.left ?? -1) < 0) p.plot.setLegend({ idx: xs.length - 1 });
+      ++this.redraws;
+    }
+  }
+
+  /// The time range shown (session time, s): what the CSV export of a paused plot covers.
+  shownRange(): { from: number; to: number } | null {
+    const p = this.plots[0];
+    if (!p) return null;
+    const xs = p.buffer.data(WINDOW_S)[0];
+    return xs.length ? { from: xs[0], to: xs[xs.length - 1] } : null;
+  }
+
+  /// The newest time in each plot (automation: plots advance).
+  lastTimes(): Record<string, number> {
+    return Object.fromEntries(this.plots.map((p) => [p.spec.id, p.buffer.lastTime]));
+  }
+
+  /// The series as shown now, for automation: { plotId: { name: lastValue } }.
+  latestValues(): Record<string, Record<string, number | null>> {
+    const out: Record<string, Record<string, number | null>> = {};
+    for (const p of this.plots) {
+      const [, ...ys] = p.buffer.data(WINDOW_S);
+      out[p.spec.id] = Object.fromEntries(p.spec.names.map((n, i) => [n, ys[i].length ? ys[i][ys[i].length - 1] : null]));
+    }
+    return out;
+  }
+
+  private resize(): void {
+    const w = Math.max(200, this.container.clientWidth - 8);
+    for (const p of this.plots) p.plot.setSize({ width: w, height: 150 });
+  }
+}
