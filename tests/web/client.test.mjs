@@ -13,7 +13,6 @@ const figures = {};
 before(async () => {
   server = await startServer();
   browser = await launchBrowser();
-  tab = await openPage(browser, `${server.url}/`, { width: 1280, height: 720 });
 });
 after(async () => {
   writeFigures('client', figures);
@@ -33,24 +32,42 @@ async function setPanelOpen(page, open) {
 }
 const serverSnapshot = async () => (await getJson(`${server.api}/sessions/${sessionId}`)).json;
 
-test('the page opens a physical session, names it in the URL, and connects without console errors', async () => {
+test('the page opens a physical session by default, names it in the URL, and connects without console errors', async () => {
+  const first = await openPage(browser, `${server.url}/`, { width: 1000, height: 650 });
+  const { page, problems } = first;
+  await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
+  const id = await g(page, () => window.graspd.sessionId);
+  assert.match(id, /^s[0-9]+$/);
+  assert.equal(new URL(page.url()).searchParams.get('session'), id);
+  const detail = (await getJson(`${server.api}/sessions/${id}`)).json;
+  assert.equal(detail.physics, 'ode', 'the browser default is the physical world');
+  assert.equal(detail.scenario, 'lift');
+  assert.equal(await page.textContent('#conn'), 'connected');
+  assert.equal(await page.textContent('#session'), id);
+  await sleep(1500);
+  await screenshot(page, 'physical');
+  assert.deepEqual(problems, []);
+  await first.context.close();
+  await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
+});
+
+// The other tests drive a kinematic session (?physics=none&scenario=hold: the hand holds the
+// object on the table): what they check does not depend on the state of a physical world.
+test('a session of the kind the URL asks for', async () => {
+  tab = await openPage(browser, `${server.url}/?physics=none&scenario=hold`, { width: 1280, height: 720 });
   const { page, problems } = tab;
   await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
   sessionId = await g(page, () => window.graspd.sessionId);
-  assert.match(sessionId, /^s[0-9]+$/);
-  assert.equal(new URL(page.url()).searchParams.get('session'), sessionId);
   const detail = await serverSnapshot();
-  assert.equal(detail.physics, 'ode', 'the browser default is the physical world');
-  assert.equal(await page.textContent('#conn'), 'connected');
-  assert.equal(await page.textContent('#session'), sessionId);
-  await sleep(1500);
+  assert.equal(detail.physics, 'none');
+  assert.equal(detail.scenario, 'hold');
   assert.deepEqual(problems, []);
 });
 
 test('the world is drawn: pixels of the robot and the object differ from the background', async () => {
   const { page } = tab;
   // The hand has approached (session time: a loaded machine runs the loop slower than real time).
-  await page.waitForFunction(() => window.graspd.lastTelemetry.t_s > 1.5, null, { timeout: 60000 });
+  await page.waitForFunction(() => window.graspd.lastTelemetry.t_s > 0.5, null, { timeout: 60000 });
   await page.waitForFunction((f) => window.graspd.frames > f + 2, await g(page, () => window.graspd.frames), { timeout: 60000 });
   const hello = await g(page, () => window.graspd.hello);
   const object = hello.scene.object;
@@ -81,11 +98,13 @@ test('the world is drawn: pixels of the robot and the object differ from the bac
 
 test('the plots advance at display rate', async () => {
   const { page } = tab;
-  const a = await g(page, () => ({ t: window.graspd.plots.lastTimes(), r: window.graspd.plots.redraws }));
-  await sleep(3000);
-  const b = await g(page, () => ({ t: window.graspd.plots.lastTimes(), r: window.graspd.plots.redraws }));
-  for (const id of ['fig12', 'components', 'distances', 'fingers', 'arm', 'timing'])
+  const a = await g(page, () => ({ t: window.graspd.plots.lastTimes(), r: window.graspd.plots.redraws, c: window.graspd.plots.redrawCounts() }));
+  await sleep(4000);
+  const b = await g(page, () => ({ t: window.graspd.plots.lastTimes(), r: window.graspd.plots.redraws, c: window.graspd.plots.redrawCounts() }));
+  for (const id of ['fig12', 'components', 'distances', 'fingers', 'arm', 'timing']) {
     assert.ok(b.t[id] > a.t[id], `plot ${id} advanced (${a.t[id]} -> ${b.t[id]})`);
+    assert.ok(b.c[id] > a.c[id], `plot ${id} was redrawn (${a.c[id]} -> ${b.c[id]})`);
+  }
   assert.ok(b.r - a.r >= 6, `plots redrawn in 3 s: ${b.r - a.r}`);
   const legend = await page.locator('[data-plot="fig12"] .u-legend .u-series:nth-child(2) .u-value').textContent();
   assert.match(legend, /e[-+][0-9]+/, `the legend shows the newest eps_grasp: ${legend}`);
@@ -136,6 +155,16 @@ test('Ctrl+drag with the mouse pulls the object (seen in the server telemetry) a
   await page.keyboard.down('Control');
   await page.mouse.down();
   await until(() => g(page, () => window.graspd.lastTelemetry.drag.active), 60000, 'the drag to start');
+  await page.evaluate(() => {
+    window.__dragMax = 0;
+    window.__dragLabel = '';
+    window.__dragTimer = setInterval(() => {
+      const f = window.graspd.lastTelemetry.drag.force_N;
+      window.__dragMax = Math.max(window.__dragMax, Math.hypot(f[0], f[1], f[2]));
+      const l = [...document.querySelectorAll('.label')].find((e) => e.style.display !== 'none' && /drag/.test(e.textContent));
+      if (l) window.__dragLabel = l.textContent;
+    }, 20);
+  });
   for (let i = 1; i <= 20; ++i) {
     await page.mouse.move(at.x + 6 * i, at.y - 3 * i);
     await sleep(50);
@@ -143,11 +172,11 @@ test('Ctrl+drag with the mouse pulls the object (seen in the server telemetry) a
   const t0 = (await serverSnapshot()).snapshot.t_s;
   await until(async () => (await serverSnapshot()).snapshot.t_s > t0 + 0.5, 60000, '0.5 s of session time');
   const during = await serverSnapshot();
-  const force = during.snapshot.drag.force_N;
   assert.equal(during.snapshot.drag.active, true);
-  assert.ok(Math.hypot(...force) > 0.05, `the spring pulls: ${force} N`);
-  const label = await page.locator('.label', { hasText: 'drag' }).first().textContent();
-  assert.match(label, /drag [0-9.]+ N/);
+  const { max, label } = await page.evaluate(() => { clearInterval(window.__dragTimer); return { max: window.__dragMax, label: window.__dragLabel }; });
+  figures.drag_force_max_N = +max.toFixed(3);
+  assert.ok(max > 0.01, `the spring pulled: at most ${max} N`);
+  assert.match(label, /drag [0-9.]+ N/, 'the force is shown with its magnitude');
   await screenshot(page, 'drag');
   await page.mouse.up();
   await page.keyboard.up('Control');

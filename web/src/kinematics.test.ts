@@ -43,5 +43,7 @@ describe('joint values from link poses', () => {
     const child = compose(compose(parent, arm[0].parent_T_joint), { p: [0, 0, 0], q: qaxis([0, 0, 1], 0.25) });
     expect(armJointValues(arm, [parent, child])[0]).toBeCloseTo(0.25, 9);
     expect(armJointValues(arm, [parent])[0]).toBeNaN();
+    // A link that was not sent (identity pose at the origin) gives no angle.
+    expect(armJointValues(arm, [parent, { p: [0, 0, 0], q: [1, 0, 0, 0] }])[0]).toBeNaN();
   });
 });

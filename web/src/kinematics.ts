@@ -62,6 +62,9 @@ export function armJoints(joints: SceneJoint[], fingerJointNames: string[]): Sce
 export function armJointValues(arm: SceneJoint[], links: Pose[]): number[] {
   return arm.map((j) => {
     const parent = links[j.parent_link], child = links[j.child_link];
-    return parent && child ? jointValue(j, parent, child) : NaN;
+    // A non-root link at exactly the identity pose was not sent (kinematic sessions): no angle.
+    const unset = (i: number, p: Pose) => i > 0 && p.p.every((x) => x === 0) && p.q[0] === 1 && p.q[1] === 0 && p.q[2] === 0 && p.q[3] === 0;
+    if (!parent || !child || unset(j.parent_link, parent) || unset(j.child_link, child)) return NaN;
+    return jointValue(j, parent, child);
   });
 }

@@ -321,6 +321,12 @@ function emergencyStop(): void {
   message('Esc: paused (the server has no emergency-stop command yet)', 'error');
 }
 
+// The panel covers the right of the view: centre the 3D scene in what stays visible.
+const panelCover = () => view.setOccludedRight(panel.gui._closed ? 0 : panel.gui.domElement.offsetWidth + 12);
+panel.gui.onOpenClose(() => setTimeout(panelCover, 0));
+window.addEventListener('resize', panelCover);
+setTimeout(panelCover, 0);
+
 $('btn-pause').onclick = togglePause;
 $('btn-step').onclick = () => fire(commands.step(1));
 $('btn-step10').onclick = () => fire(commands.step(10));
@@ -477,6 +483,7 @@ const automation = {
   send: (c: Command) => conn.send(c),
   plots: {
     lastTimes: () => plots.lastTimes(),
+    redrawCounts: () => plots.redrawCounts(),
     latestValues: () => plots.latestValues(),
     get redraws() {
       return plots.redraws;

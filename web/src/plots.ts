@@ -103,6 +103,7 @@ interface LivePlot {
   plot: uPlot;
   dirty: boolean;
   el: HTMLElement;
+  redraws: number;
 }
 
 export class Plots {
@@ -161,7 +162,7 @@ export class Plots {
         ],
       };
       const plot = new uPlot(opts, [[], ...spec.names.map(() => [])] as uPlot.AlignedData, el);
-      this.plots.push({ spec, buffer, plot, dirty: false, el });
+      this.plots.push({ spec, buffer, plot, dirty: false, el, redraws: 0 });
     }
     this.prefill(hello);
   }
@@ -216,12 +217,13 @@ export class Plots {
   /// per call, round robin (slow frames: each frame redraws a few plots, not all six).
   draw(budget = Infinity): void {
     const n = this.plots.length;
+    const start = this.next;
     let drawn = 0;
     for (let k = 0; k < n && drawn < budget; ++k) {
-      const p = this.plots[(this.next + k) % n];
+      const p = this.plots[(start + k) % n];
       if (!p.dirty) continue;
       ++drawn;
-      this.next = (this.next + k + 1) % n;
+      this.next = (start + k + 1) % n;
       p.dirty = false;
       if (this.paused && !p.buffer.isFrozen) continue;
       const data = p.buffer.data(WINDOW_S);
@@ -234,7 +236,13 @@ export class Plots {
       // Without the cursor on the plot, the legend shows the newest values.
       if (xs.length && (p.plot.cursor.left ?? -1) < 0) p.plot.setLegend({ idx: xs.length - 1 });
       ++this.redraws;
+      ++p.redraws;
     }
+  }
+
+  /// Redraws of each plot since it was built (automation: every plot is drawn).
+  redrawCounts(): Record<string, number> {
+    return Object.fromEntries(this.plots.map((p) => [p.spec.id, p.redraws]));
   }
 
   /// The time range shown (session time, s): what the CSV export of a paused plot covers.

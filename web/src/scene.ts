@@ -25,6 +25,8 @@ export type OverlayName = (typeof overlayNames)[number];
 
 const BACKGROUND = 0x1d2127;
 
+export const isUnsetPose = (p: Pose) => p.p[0] === 0 && p.p[1] === 0 && p.p[2] === 0 && p.q[0] === 1 && p.q[1] === 0 && p.q[2] === 0 && p.q[3] === 0;
+
 function setPose(o: THREE.Object3D, pose: Pose): void {
   o.position.set(pose.p[0] ?? 0, pose.p[1] ?? 0, pose.p[2] ?? 0);
   o.quaternion.set(pose.q[1] ?? 0, pose.q[2] ?? 0, pose.q[3] ?? 0, pose.q[0] ?? 1);
@@ -243,7 +245,7 @@ export class SceneView {
   private fastSince = -1;
   adaptResolution(frameInterval_ms: number, now_ms: number): void {
     if (!this.softwareGl) return;
-    const levels = [1, 0.75, 0.5, 0.35];
+    const levels = [1, 0.75, 0.5];
     const i = levels.indexOf(this.pixelRatio);
     if (frameInterval_ms > 50) {
       this.fastSince = -1;
@@ -270,12 +272,29 @@ export class SceneView {
     return this.pixelRatio;
   }
 
+  private occludedRight_px = 0;
+  /// Pixels at the right of the view that a panel covers: the projection centre moves to the
+  /// middle of the rest (the orbit target is drawn where it can be seen).
+  setOccludedRight(px: number): void {
+    const w = Math.max(this.container.clientWidth, 1);
+    this.occludedRight_px = Math.max(0, Math.min(px, w * 0.6));
+    this.resize();
+  }
+
   resize(): void {
     const w = Math.max(this.container.clientWidth, 1), h = Math.max(this.container.clientHeight, 1);
     this.renderer.setSize(w, h, false);
     this.renderer.domElement.style.width = `${w}px`;
     this.renderer.domElement.style.height = `${h}px`;
-    this.camera.aspect = w / h;
+    const occ = Math.round(this.occludedRight_px);
+    if (occ > 0) {
+      // A sub-window of a wider image whose centre is `occ / 2` left of the canvas centre.
+      this.camera.aspect = (w + occ) / h;
+      this.camera.setViewOffset(w + occ, h, occ, 0, w, h);
+    } else {
+      this.camera.aspect = w / h;
+      this.camera.clearViewOffset();
+    }
     this.camera.updateProjectionMatrix();
   }
 
@@ -419,7 +438,11 @@ export class SceneView {
     if (!this.hello) return;
     t.links.forEach((pose, i) => {
       const g = this.linkGroups[i];
-      if (g) setPose(g, pose);
+      if (!g) return;
+      // A link other than the root at exactly the identity pose has no pose in this frame (a
+      // kinematic session sends the hand's links only): hidden rather than drawn at the origin.
+      g.visible = i === 0 || !isUnsetPose(pose);
+      setPose(g, pose);
     });
     if (this.objectMesh) setPose(this.objectMesh, t.object);
     setPose(this.ghost, t.object_estimate);
