@@ -235,9 +235,10 @@ test('keyboard: space pauses and resumes, the right arrow steps, Backspace reset
 
 test('Shift+click applies an impulse at the clicked point; move object teleports it', async () => {
   const { page } = tab;
-  const tBefore = (await telemetry(page)).t_s;
+  const resets = async () => (await serverSnapshot()).recent_events.filter((e) => e.type === 'reset').length;
+  const r0 = await resets();
   await page.click('#btn-reset');
-  await page.waitForFunction((b) => window.graspd.lastTelemetry.t_s < b - 0.5, tBefore, { timeout: 60000 });
+  await until(async () => (await resets()) > r0, 60000, 'the reset button to reset the session');
   await page.waitForFunction(() => window.graspd.lastTelemetry.t_s > 0.8, null, { timeout: 60000 });
   const hello = await g(page, () => window.graspd.hello);
   await setPanelOpen(page, false);
