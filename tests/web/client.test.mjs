@@ -46,6 +46,13 @@ test('the page opens a physical session by default, names it in the URL, and con
   assert.equal(await page.textContent('#session'), id);
   await sleep(1500);
   await screenshot(page, 'physical');
+  // Esc is the emergency stop of a physical session: FAULT, then recover.
+  await page.waitForFunction(() => window.graspd.lastTelemetry.safety?.state === 'ACTIVE', null, { timeout: 60000 });
+  await page.keyboard.press('Escape');
+  await page.waitForFunction(() => window.graspd.lastTelemetry.safety.state === 'FAULT', null, { timeout: 60000 });
+  assert.match(await page.textContent('#safety'), /FAULT/);
+  await page.click('#btn-recover');
+  await page.waitForFunction(() => window.graspd.lastTelemetry.safety.state !== 'FAULT', null, { timeout: 60000 });
   assert.deepEqual(problems, []);
   await first.context.close();
   await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });

@@ -312,22 +312,23 @@ async function exportCsv(): Promise<void> {
   }
 }
 
-/// EMERGENCY STOP HOOK (issue 6, the safety layer): the server has no e-stop command yet
-/// (engine/loop/commands.hpp lists none). When it has one, send it here, e.g.
-/// `send({ op: 'estop' })`. Until then Esc ends any drag and pauses the session.
+/// Esc: the emergency stop. A session with a driver (physical) gets `estop`: its safety layer
+/// holds the robot and goes to FAULT until `recover`. A kinematic session has no driver: Esc
+/// ends any drag and pauses it.
 function emergencyStop(): void {
   if (dragging) endDrag();
-  fire(commands.pause());
-  message('Esc: paused (the server has no emergency-stop command yet)', 'error');
+  if (lastTelemetry?.safety) {
+    fire(commands.estop());
+    message('Esc: emergency stop sent (the safety layer holds the robot; "recover" resumes)', 'error');
+  } else {
+    fire(commands.pause());
+    message('Esc: paused (this session has no driver, so no emergency stop)', 'error');
+  }
 }
 
-// The panel covers the right of the view: centre the 3D scene in what stays visible.
-const panelCover = () => view.setOccludedRight(panel.gui._closed ? 0 : panel.gui.domElement.offsetWidth + 12);
-panel.gui.onOpenClose(() => setTimeout(panelCover, 0));
-window.addEventListener('resize', panelCover);
-setTimeout(panelCover, 0);
-
 $('btn-pause').onclick = togglePause;
+$('btn-estop').onclick = emergencyStop;
+$('btn-recover').onclick = () => fire(commands.recover());
 $('btn-step').onclick = () => fire(commands.step(1));
 $('btn-step10').onclick = () => fire(commands.step(10));
 $('btn-reset').onclick = () => fire(commands.reset());
@@ -428,6 +429,10 @@ function frame(now: number): void {
     $('state').textContent = t.paused ? 'paused' : t.time_scale < 1 ? `×${t.time_scale}` : 'running';
     const sel = $('speed') as HTMLSelectElement;
     if (document.activeElement !== sel) sel.value = String(t.time_scale);
+    const safety = $('safety');
+    safety.textContent = t.safety ? `safety ${t.safety.state}${t.safety.state === 'FAULT' ? ` (${t.safety.fault})` : ''}` : '';
+    safety.className = t.safety?.state === 'FAULT' ? 'warn' : '';
+    ($('btn-recover') as HTMLButtonElement).disabled = t.safety?.state !== 'FAULT';
     const eps = t.eps;
     $('eps').textContent = `ε_grasp ${fmt(eps.grasp)} · ε_contact ${fmt(eps.contact)}`;
     if (lastTiming) {

@@ -149,6 +149,8 @@ export interface Telemetry {
   pads: { touching: number[]; force_N: Num[]; provided: boolean };
   drag: { active: boolean; target_world_m: Vec3; force_N: Vec3 };
   disturbance: { force_N: Vec3; count: number };
+  /// The driver's safety layer (physical sessions); null without a driver.
+  safety?: { state: string; fault: string; hardware: boolean; trips: number } | null;
 }
 
 export interface Timing {
@@ -293,6 +295,8 @@ const checkPoint = (name: string, v: Vec3) => {
 
 export const commands = {
   pause: (): Command => ({ op: 'pause' }),
+  estop: (): Command => ({ op: 'estop' }),
+  recover: (): Command => ({ op: 'recover' }),
   resume: (): Command => ({ op: 'resume' }),
   step: (n = 1): Command => {
     if (!Number.isInteger(n) || n < 1 || n > limits.maxStepsPerCommand)
