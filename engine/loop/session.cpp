@@ -15,6 +15,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr std::size_t kEventCapacity = 4096;
+// Physical sessions: how far the command may lead the measured state.
+constexpr double kPalmLead_m = 0.02, kPalmLead_rad = 0.2, kFingerLead_rad = 0.15;
 
 bool all_finite(const HandConfiguration& q) { return q.world_T_palm.all_finite() && q.theta_rad.allFinite(); }
 
@@ -59,10 +61,16 @@ struct PhysicsData {
   Eigen::VectorXd gravity_ff;
   Pose measured_palm_previous;
   Vec6 palm_motion = Vec6::Zero();  ///< measured palm displacement of the last tick (at the palm origin)
-  HandConfiguration at_measured_palm;  ///< planner scratch: measured palm, commanded fingers
+  HandConfiguration at_measured_palm;  ///< planner scratch: the measured palm and fingers
+  Eigen::VectorXd theta_before;        ///< scratch: measured fingers before the planner's step
   Pose prior_world_T_object;    ///< what is believed before the first camera frame
   std::vector<bool> was_touching;
   double touching_since_s = -1.0;
+  double closing_distance_m = 0.0;    ///< contact distance the closing fingers aim at; falls at grip.closing_speed_m_s
+  Eigen::MatrixXd pad_jacobian;       ///< scratch: 3 x m_theta, one pad, measured joints
+  Eigen::VectorXd finger_torque_Nm;   ///< scratch: m_theta
+  Eigen::VectorXd pad_axis;           ///< scratch: J^T n of one pad, m_theta
+  Eigen::VectorXd q_servo;            ///< the servo's targets: q_target without the force-controlled directions
   Vec3 lift_offset_m = Vec3::Zero();  ///< lift commanded so far
   Vec3 track_centre_m = Vec3::Zero();
   std::unique_ptr<SimulationDriver> sim_driver;  ///< the world as a driver (unless on a robot)
@@ -119,12 +127,17 @@ void apply_physics_setup(const Model& model, SessionData& d) {
     resize_arm_ik(model, p.ik);
     init_tactile_scratch(model, p.tactile_scratch);
     p.at_measured_palm.theta_rad.setZero(model.finger_dof_count());
+    p.theta_before.setZero(model.finger_dof_count());
     p.gravity_ff.setZero(model.robot.dof_count());
     p.was_touching.assign(static_cast<size_t>(model.pad_count()), false);
+    p.pad_jacobian.setZero(3, model.finger_dof_count());
+    p.finger_torque_Nm.setZero(model.finger_dof_count());
+    p.pad_axis.setZero(model.finger_dof_count());
+    p.q_servo.setZero(model.robot.dof_count());
     d.tactile.assign(static_cast<size_t>(model.pad_count()), TactileReading{});
     d.joint_position_measured_rad.setZero(model.robot.dof_count());
     d.joint_torque_Nm.setZero(model.robot.dof_count());
-    d.grip_penetration_m.setZero(model.pad_count());
+    d.grip_force_command_N.setZero(model.pad_count());
     p.sim_driver = std::make_unique<SimulationDriver>(model, *p.world, p.state, p.rng, d.params);
     const DriverInfo info = driver_info_for(model, s.params.dt_s);
     if (p.sim_driver->init(info, "{}") != DriverResult::Ok) throw std::runtime_error(p.sim_driver->last_error());
@@ -139,6 +152,7 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   p.rng.seed(s.seed);
   p.q_target = robot_start_posture(model, s);
   p.q_target_previous = p.q_target;
+  p.q_servo = p.q_target;
   p.qd_target.setZero(model.robot.dof_count());
   start_driver(model, d);
   p.world->set_params(d.params);
@@ -148,6 +162,7 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   p.estimate = ObjectEstimate{};
   p.prior_world_T_object = s.world_T_object;
   p.touching_since_s = -1.0;
+  p.closing_distance_m = d.params.approach_clearance_m;
   p.lift_offset_m.setZero();
   std::fill(p.was_touching.begin(), p.was_touching.end(), false);
   forward_kinematics(model.robot, model.world_T_robot_base, p.q_target, p.true_kin);  // a robot: q_target is measured
@@ -155,12 +170,13 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   // The planner starts from where the arm really puts the palm.
   d.hand.world_T_palm = p.true_kin.world_T_link[model.hand.palm_link];
   p.measured_palm_previous = d.hand.world_T_palm;
-  d.grip_penetration_m.setZero();
+  d.grip_force_command_N.setZero();
   d.joint_position_measured_rad = p.q_target;
   d.joint_torque_Nm.setZero();
   d.phase = GraspPhase::Approach;
   d.phase_since_s = 0.0;
   d.touched_table_after_lift = false;
+  d.in_hand_drift_m = 0.0;
   d.lift_start_s = -1.0;
   d.vision_frames = 0;
   d.vision_rejected = 0;
@@ -182,10 +198,12 @@ bool take_driver_vision(SessionData& d, VisionMeasurement& frame) {
 /// mode the loop's own PD torques. The simulation driver servos them as a robot would.
 void command_driver(const Model& model, SessionData& d) {
   PhysicsData& p = *d.physics;
-  d.driver_command.position_rad = p.q_target;
+  // The servo's targets: the planned joints without the force-controlled directions of the
+  // touching fingers (q_servo), with the grip torques in the feed-forward.
+  d.driver_command.position_rad = p.q_servo;
   d.driver_command.velocity_rad_s = p.qd_target;
   if (d.safety.config.mode == CommandMode::Torque)
-    servo_torques(model, d.params, p.q_target, p.qd_target, d.joint_position_measured_rad,
+    servo_torques(model, d.params, p.q_servo, p.qd_target, d.joint_position_measured_rad,
                   d.driver_state.joint_velocity_rad_s, p.gravity_ff, d.driver_command.torque_Nm);
   else
     d.driver_command.torque_Nm = p.gravity_ff;
@@ -393,6 +411,10 @@ std::vector<std::string> recording_columns(const Model& model) {
   for (const PadModel& pad : model.hand.pads) c.push_back("f_" + pad.name);
   for (const PadModel& pad : model.hand.pads) c.push_back("ltrue_" + pad.name);
   for (const PadModel& pad : model.hand.pads) c.push_back("ltarget_" + pad.name);
+  for (const PadModel& pad : model.hand.pads) c.push_back("fcmd_" + pad.name);
+  c.emplace_back("in_hand_drift_m");
+  c.emplace_back("est_error_m");
+  for (const char* name : {"palm_meas_x", "palm_meas_y", "palm_meas_z", "palm_tilt_rad"}) c.emplace_back(name);
   return c;
 }
 
@@ -543,8 +565,12 @@ void step_session(const Model& model, SessionData& d) {
       phys->was_touching[static_cast<size_t>(k)] = now;
     }
     update_phase(d, touching, m_c);
-    if (d.phase == GraspPhase::Carrying && d.t_s - d.phase_since_s < 0.5 * p.dt_s)
-      d.palm_T_object_lifted = phys->measured_kin.world_T_link[model.hand.palm_link].inverse() * d.world_T_object_true;
+    // The truth, for telemetry and the summary: where the object sits in the hand since the lift.
+    const Pose palm_T_object = phys->true_kin.world_T_link[model.hand.palm_link].inverse() * d.world_T_object_true;
+    if (d.phase == GraspPhase::Carrying && d.t_s - d.phase_since_s < 0.5 * p.dt_s) d.palm_T_object_lifted = palm_T_object;
+    d.in_hand_drift_m = d.phase == GraspPhase::Carrying
+                            ? (palm_T_object.translation_m - d.palm_T_object_lifted.translation_m).norm()
+                            : 0.0;
     if ((d.phase == GraspPhase::Carrying) && d.object_on_table) d.touched_table_after_lift = true;
   });
   double* row = d.row_scratch.data();
@@ -572,14 +598,14 @@ void step_session(const Model& model, SessionData& d) {
         const double phi = d.setup.track_speed_m_s / d.setup.track_radius_m * (d.t_s - d.phase_since_s);
         d.drag.target_world_m = phys->track_centre_m + d.setup.track_radius_m * Vec3(std::cos(phi), std::sin(phi), 0);
       }
-      // Grasp force: a touching pad is driven into the object until its force meets the set point.
+      // Closing: the fingers' contact-distance target falls from the approach clearance at a bounded
+      // speed (no impact); a pad that touches holds at the surface and presses with the force loop
+      // of the command stage; one that does not yet touch goes on closing slowly.
+      if (d.phase == GraspPhase::Approach) phys->closing_distance_m = p.approach_clearance_m;
+      else phys->closing_distance_m = std::max(phys->closing_distance_m - p.grip_closing_speed_m_s * p.dt_s, -p.grip_search_depth_m);
       for (int k = 0; k < m_c; ++k) {
-        double& pen = d.grip_penetration_m[k];
-        const TactileReading& r = d.tactile[static_cast<size_t>(k)];
-        if (r.touching) pen = std::clamp(pen + p.grip_force_gain * (p.grip_force_N - r.force_N) * p.dt_s, 0.0, 0.01);
-        else pen = std::max(0.0, pen - 0.02 * p.dt_s);
-        // Until the virtual copy has merged, the open hand keeps a clearance; then it closes.
-        d.planner.distance_target_m[k] = d.phase == GraspPhase::Approach ? p.approach_clearance_m : -pen;
+        const bool touching = d.tactile[static_cast<size_t>(k)].touching;
+        d.planner.distance_target_m[k] = touching ? 0.0 : phys->closing_distance_m;
       }
     }
     // The state this tick reports is the one the planner evaluated, before its step.
@@ -591,20 +617,28 @@ void step_session(const Model& model, SessionData& d) {
     if (!in_hand) {
       d.last_step = plan_step(model, p, object, target, dc, d.hand, d.planner);
     } else {
-      // Object in the hand: plan where the palm really is, so the arm's tracking lag does not
-      // show up as contact distance; the step is added to the command, which stays close.
+      // Plan from the measured state (encoders), as a robot must: contact distances are then the
+      // ones the real fingers have, whatever the servo lag or a blocked finger. The step moves the
+      // command, which stays within a bounded lead of the measured state.
       HandConfiguration& q = phys->at_measured_palm;
       q.world_T_palm = phys->measured_kin.world_T_link[model.hand.palm_link];
-      q.theta_rad = d.hand.theta_rad;
+      for (int i = 0; i < m_theta; ++i) q.theta_rad[i] = d.joint_position_measured_rad[model.hand.finger_dofs[i]];
       const Pose before = q.world_T_palm;
+      phys->theta_before = q.theta_rad;
       d.last_step = plan_step(model, p, object, target, dc, q, d.planner);
-      d.hand.world_T_palm = displace(d.hand.world_T_palm, twist_between(before, q.world_T_palm));
-      d.hand.theta_rad = q.theta_rad;
+      // The palm carries the object: it moves with the object's own motion and the lift (the
+      // compensation of Eqn 26), not to close contact distances, which the force-controlled
+      // fingers keep; the planner's finger step is taken.
+      const Vec6 carry = object_to_palm_twist(before.translation_m, target.translation_m) * dc;
+      d.hand.world_T_palm = displace(d.hand.world_T_palm, carry);
       Vec6 lead = twist_between(q.world_T_palm, d.hand.world_T_palm);
       const double lead_m = lead.head<3>().norm(), lead_rad = lead.tail<3>().norm();
-      if (lead_m > 0.02) lead.head<3>() *= 0.02 / lead_m;
-      if (lead_rad > 0.2) lead.tail<3>() *= 0.2 / lead_rad;
+      if (lead_m > kPalmLead_m) lead.head<3>() *= kPalmLead_m / lead_m;
+      if (lead_rad > kPalmLead_rad) lead.tail<3>() *= kPalmLead_rad / lead_rad;
       d.hand.world_T_palm = displace(q.world_T_palm, lead);
+      for (int i = 0; i < m_theta; ++i)
+        d.hand.theta_rad[i] = std::clamp(d.hand.theta_rad[i] + q.theta_rad[i] - phys->theta_before[i],
+                                         q.theta_rad[i] - kFingerLead_rad, q.theta_rad[i] + kFingerLead_rad);
     }
   });
   timed(d, kStageCommand, [&] {
@@ -618,6 +652,46 @@ void step_session(const Model& model, SessionData& d) {
       phys->qd_target = (phys->q_target - phys->q_target_previous) / p.dt_s;
       phys->q_target_previous = phys->q_target;
       gravity_torques(model, phys->measured_kin, Vec3(0, 0, -p.gravity_m_s2), phys->gravity_ff);
+      // Grasp force (hybrid position/force control of each touching finger): along the pad normal
+      // the finger is force controlled, tau = J^T n f, with f following the tactile reading to the
+      // set point (integral action; it ramps in after a touch and out when the pad lets go); in the
+      // other directions it keeps the position servo. So the servo's error along J^T n is removed.
+      phys->q_servo = phys->q_target;
+      phys->finger_torque_Nm.setZero();
+      // Until every pad touches, a touching pad only keeps a light contact, so that the first finger
+      // to arrive does not shove the object across the table.
+      bool all_touching = true;
+      for (const TactileReading& r : d.tactile) all_touching = all_touching && r.touching;
+      const double set_point_N = all_touching ? p.grip_force_N : std::min(p.grip_force_N, p.grip_contact_force_N);
+      for (int k = 0; k < m_c; ++k) {
+        const TactileReading& r = d.tactile[static_cast<size_t>(k)];
+        double& f = d.grip_force_command_N[k];
+        const bool pressing = r.touching && d.phase != GraspPhase::Approach;
+        const double rate_N = p.grip_force_N * p.dt_s / std::max(p.grip_ramp_s, p.dt_s);  // per tick
+        if (pressing)
+          f = std::clamp(f + std::clamp(p.grip_force_gain * (set_point_N - r.force_N) * p.dt_s, -rate_N, rate_N), 0.0,
+                         p.grip_force_max_factor * p.grip_force_N);
+        else
+          f = std::max(0.0, f - rate_N);
+        if (!pressing && f <= 0.0) continue;
+        pad_jacobian(model, phys->measured_kin, k, phys->pad_jacobian, 0);
+        phys->pad_axis.noalias() = phys->pad_jacobian.transpose() * pad_normal_world(model, phys->measured_kin, k);
+        phys->finger_torque_Nm += phys->pad_axis * f;
+        const double axis_sq = phys->pad_axis.squaredNorm();
+        if (!pressing || axis_sq < 1e-12) continue;
+        double error_along = 0.0, velocity_along = 0.0;
+        for (int i = 0; i < m_theta; ++i) {
+          const int dof = model.hand.finger_dofs[i];
+          error_along += phys->pad_axis[i] * (phys->q_servo[dof] - d.joint_position_measured_rad[dof]);
+          velocity_along += phys->pad_axis[i] * phys->qd_target[dof];
+        }
+        for (int i = 0; i < m_theta; ++i) {
+          const int dof = model.hand.finger_dofs[i];
+          phys->q_servo[dof] -= phys->pad_axis[i] * error_along / axis_sq;
+          phys->qd_target[dof] -= phys->pad_axis[i] * velocity_along / axis_sq;
+        }
+      }
+      for (int i = 0; i < m_theta; ++i) phys->gravity_ff[model.hand.finger_dofs[i]] += phys->finger_torque_Nm[i];
       command_driver(model, d);
       compute_contacts(model, phys->true_kin, object, d.world_T_object_true, d.truth_contacts);
       d.palm_tracking_error_m = (phys->true_kin.world_T_link[model.hand.palm_link].translation_m -
@@ -666,6 +740,15 @@ void step_session(const Model& model, SessionData& d) {
       tail[17 + k] = d.tactile.empty() ? 0.0 : d.tactile[static_cast<size_t>(k)].force_N;
       tail[17 + m_c + k] = d.truth_contacts.distance_m[k];
       tail[17 + 2 * m_c + k] = d.planner.distance_target_m[k];
+      tail[17 + 3 * m_c + k] = d.grip_force_command_N.size() > 0 ? d.grip_force_command_N[k] : 0.0;
+    }
+    tail[17 + 4 * m_c] = d.in_hand_drift_m;
+    tail[17 + 4 * m_c + 1] = (d.world_T_object_belief.translation_m - d.world_T_object_true.translation_m).norm();
+    {
+      // The palm as the robot really holds it (physics), else as planned; tilt: palm normal vs straight down.
+      const Pose& palm_true = phys ? phys->true_kin.world_T_link[model.hand.palm_link] : d.hand.world_T_palm;
+      for (int i = 0; i < 3; ++i) tail[17 + 4 * m_c + 2 + i] = palm_true.translation_m[i];
+      tail[17 + 4 * m_c + 5] = std::acos(std::clamp(-palm_true.rotation.col(2).z(), -1.0, 1.0));
     }
     const auto out = d.recording.append();
     for (std::size_t i = 0; i < out.size(); ++i) out[i] = row[i];

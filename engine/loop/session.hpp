@@ -149,11 +149,12 @@ struct SessionData {
   std::vector<TactileReading> tactile;           ///< one per pad, this tick
   Eigen::VectorXd joint_position_measured_rad;   ///< encoders, every robot dof
   Eigen::VectorXd joint_torque_Nm;               ///< commanded (clamped) torques, every robot dof
-  Eigen::VectorXd grip_penetration_m;            ///< per pad: how far the plan pushes a touching pad in
+  Eigen::VectorXd grip_force_command_N;          ///< per pad: the normal force its finger presses with
   GraspPhase phase = GraspPhase::Approach;
   double phase_since_s = 0.0;
   Pose palm_T_object_lifted;                     ///< the grasp right after the lift
   bool touched_table_after_lift = false;
+  double in_hand_drift_m = 0.0;                  ///< carrying: how far the object moved in the hand since the lift (truth)
   double lift_start_s = -1.0;
   bool object_on_table = false;
   std::int64_t vision_frames = 0;    ///< camera frames fused into the estimate

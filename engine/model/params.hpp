@@ -65,7 +65,12 @@ struct Params {
 
   // Grasp force.
   double grip_force_N = 3.0;             ///< normal-force set point of each touching finger
-  double grip_force_gain = 0.002;        ///< m of extra pad penetration per N of force error, per s
+  double grip_force_gain = 5.0;          ///< 1/s: integral action of the force loop (commanded N per N of error, per s)
+  double grip_contact_force_N = 0.3;     ///< force of a touching pad while not every pad touches yet
+  double grip_ramp_s = 0.1;              ///< the commanded force ramps from 0 to the set point in this time after a touch
+  double grip_force_max_factor = 2.5;    ///< the commanded force stays below this times the set point
+  double grip_closing_speed_m_s = 0.03;  ///< how fast the closing fingers' distance target falls
+  double grip_search_depth_m = 0.004;    ///< a pad not yet touching aims this far into the believed surface
 
   // Sensors.
   double encoder_resolution_rad = 1e-4;

@@ -24,6 +24,9 @@ constexpr std::array kScenarios = {
 /// Offset of the hand's grasp centre from the object at the start of an approach.
 const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 
+/// The palm's rotation rate cap of the physical grasping scenarios.
+constexpr double kPhysicalPalmRate_rad_s = 0.05;
+
 }  // namespace
 
 std::span<const ScenarioInfo> scenarios() { return kScenarios; }
@@ -65,6 +68,9 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
     std::sort(s.script.begin(), s.script.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
   } else if (name == "lift" || name == "track") {
     if (!physics) throw std::invalid_argument("scenario '" + name + "' needs physics (--physics ode)");
+    // A real arm turns the palm slowly near an object on a table: a tilted palm sweeps the fingers
+    // into the table and shoves the object.
+    s.params.max_palm_rate_rad_s = std::min(s.params.max_palm_rate_rad_s, kPhysicalPalmRate_rad_s);
     s.world_T_palm = palm_pose_for_grasp_centre(model, object_centre + kApproachOffset_m);  // the arm's home replaces it
     s.virtual_approach = true;
     if (name == "lift") {
@@ -145,6 +151,99 @@ ConvergenceReport convergence_report(const SessionData& data, double threshold) 
   return report;
 }
 
+GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria) {
+  GraspReport g;
+  const Recording& rec = data.recording;
+  const std::size_t n = rec.size();
+  if (n == 0) return g;
+  const int t_col = rec.column("t"), phase_col = rec.column("phase"), z_col = rec.column("obj_z"),
+            drift_col = rec.column("in_hand_drift_m"), est_col = rec.column("est_error_m"),
+            ct_col = rec.column("eps_contact_true"), c_col = rec.column("eps_contact");
+  std::vector<int> force_cols;
+  for (std::size_t c = 0; c < rec.column_count(); ++c)
+    if (rec.columns()[c].rfind("f_", 0) == 0) force_cols.push_back(static_cast<int>(c));
+  const double threshold = data.params.tactile_threshold_N;
+  double held_rows = 0, touching_rows = 0, c_sum = 0, ct_sum = 0, est_sum = 0;
+  for (std::size_t r = 0; r < n; ++r) {
+    const double t = rec.at(r, t_col);
+    const auto phase = static_cast<GraspPhase>(static_cast<int>(rec.at(r, phase_col)));
+    if (phase >= GraspPhase::Held && g.held_at_s < 0) g.held_at_s = t;
+    if (phase >= GraspPhase::Lifting && g.lift_started_s < 0) g.lift_started_s = t;
+    if (phase == GraspPhase::Carrying && g.carrying_from_s < 0) g.carrying_from_s = t;
+    if (phase == GraspPhase::Carrying) g.drift_max_m = std::max(g.drift_max_m, rec.at(r, drift_col));
+    if (phase < GraspPhase::Held) continue;
+    held_rows += 1;
+    bool all = true;
+    for (int c : force_cols) all = all && rec.at(r, c) > threshold;
+    touching_rows += all ? 1 : 0;
+    c_sum += rec.at(r, c_col);
+    ct_sum += rec.at(r, ct_col);
+    est_sum += rec.at(r, est_col);
+    g.eps_contact_max = std::max(g.eps_contact_max, rec.at(r, c_col));
+    g.eps_contact_true_max = std::max(g.eps_contact_true_max, rec.at(r, ct_col));
+  }
+  if (held_rows > 0) {
+    g.all_touching_share = touching_rows / held_rows;
+    g.eps_contact_mean = c_sum / held_rows;
+    g.eps_contact_true_mean = ct_sum / held_rows;
+    g.estimate_error_mean_m = est_sum / held_rows;
+  }
+  g.lifted_m = rec.at(n - 1, z_col) - data.setup.world_T_object.translation_m.z();
+  g.touched_table_after_lift = data.touched_table_after_lift;
+  g.drift_final_m = rec.at(n - 1, drift_col);
+
+  // After each push: peaks, and when each figure settles for good.
+  for (const Event& e : data.events) {
+    if (e.type != EventType::PushApplied && e.type != EventType::Impulse) continue;
+    GraspReport::PushRecovery p;
+    p.t_s = e.t_s;
+    p.impulse_Ns = Vec3(e.values[0], e.values[1], e.values[2]);
+    double drift_end = rec.at(n - 1, drift_col);
+    double drift_last_out = -1, est_last_out = -1, ct_last_out = -1;
+    bool seen = false;
+    p.held = true;
+    for (std::size_t r = 0; r < n; ++r) {
+      const double t = rec.at(r, t_col);
+      if (t < e.t_s - 1e-9) {
+        p.drift_before_m = rec.at(r, drift_col);
+        continue;
+      }
+      seen = true;
+      const double drift = rec.at(r, drift_col), est = rec.at(r, est_col), ct = rec.at(r, ct_col);
+      p.drift_peak_m = std::max(p.drift_peak_m, drift);
+      p.estimate_error_peak_m = std::max(p.estimate_error_peak_m, est);
+      p.eps_contact_true_peak = std::max(p.eps_contact_true_peak, ct);
+      if (std::abs(drift - drift_end) > criteria.drift_settle_m) drift_last_out = t;
+      if (est > criteria.estimate_tolerance_m) est_last_out = t;
+      if (ct > criteria.eps_contact_threshold) ct_last_out = t;
+      if (static_cast<int>(rec.at(r, phase_col)) < static_cast<int>(GraspPhase::Held)) p.held = false;
+    }
+    if (!seen) continue;
+    const double end = rec.at(n - 1, t_col);
+    auto settle = [&](double last_out) { return last_out < 0 ? 0.0 : (last_out >= end - 1e-9 ? -1.0 : last_out - e.t_s + data.params.dt_s); };
+    p.drift_settle_s = settle(drift_last_out);
+    p.estimate_recovery_s = settle(est_last_out);
+    p.eps_contact_true_recovery_s = settle(ct_last_out);
+    g.pushes.push_back(p);
+  }
+
+  nlohmann::json& c = g.criteria;
+  const SessionSetup& s = data.setup;
+  if (s.lift_height_m > 0) {
+    c["lifted"] = g.carrying_from_s >= 0 && g.lifted_m >= criteria.lifted_share * s.lift_height_m;
+    c["never_touched_table_after_lift"] = g.carrying_from_s >= 0 && !g.touched_table_after_lift;
+    c["ends_within_drift"] = g.carrying_from_s >= 0 && g.drift_final_m <= criteria.max_drift_m;
+  } else if (s.track_radius_m > 0) {
+    c["held"] = g.held_at_s >= 0;
+    c["kept_touching"] = g.held_at_s >= 0 && g.all_touching_share >= criteria.min_touching_share;
+  } else {
+    c["held"] = g.held_at_s >= 0;
+  }
+  g.success = true;
+  for (const auto& [name, ok] : c.items()) g.success = g.success && ok.get<bool>();
+  return g;
+}
+
 nlohmann::json run_summary(const Model& model, const SessionData& data) {
   using nlohmann::json;
   json j;
@@ -185,6 +284,44 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
   }
   conv["recoveries"] = recoveries;
   j["convergence"] = conv;
+  if (data.setup.physics) {
+    const GraspReport g = grasp_report(data);
+    json grasp;
+    grasp["final_phase"] = phase_name(data.phase);
+    auto time_or_null = [](double t) { return t < 0 ? json(nullptr) : json(t); };
+    grasp["held_at_s"] = time_or_null(g.held_at_s);
+    grasp["lift_started_s"] = time_or_null(g.lift_started_s);
+    grasp["carrying_from_s"] = time_or_null(g.carrying_from_s);
+    grasp["lifted_m"] = g.lifted_m;
+    grasp["touched_table_after_lift"] = g.touched_table_after_lift;
+    grasp["in_hand_drift_final_m"] = g.drift_final_m;
+    grasp["in_hand_drift_max_m"] = g.drift_max_m;
+    grasp["all_pads_touching_share"] = g.all_touching_share;
+    grasp["eps_contact_mean"] = g.eps_contact_mean;
+    grasp["eps_contact_max"] = g.eps_contact_max;
+    grasp["eps_contact_true_mean"] = g.eps_contact_true_mean;
+    grasp["eps_contact_true_max"] = g.eps_contact_true_max;
+    grasp["estimate_error_mean_m"] = g.estimate_error_mean_m;
+    grasp["vision_frames"] = data.vision_frames;
+    grasp["vision_rejected"] = data.vision_rejected;
+    json pushes = json::array();
+    for (const auto& r : g.pushes)
+      pushes.push_back({{"t", r.t_s},
+                        {"impulse_Ns", {r.impulse_Ns.x(), r.impulse_Ns.y(), r.impulse_Ns.z()}},
+                        {"drift_before_m", r.drift_before_m},
+                        {"drift_peak_m", r.drift_peak_m},
+                        {"drift_settle_s", time_or_null(r.drift_settle_s)},
+                        {"estimate_error_peak_m", r.estimate_error_peak_m},
+                        {"estimate_recovery_s", time_or_null(r.estimate_recovery_s)},
+                        {"eps_contact_true_peak", r.eps_contact_true_peak},
+                        {"eps_contact_true_recovery_s", time_or_null(r.eps_contact_true_recovery_s)},
+                        {"held", r.held}});
+    grasp["pushes"] = pushes;
+    grasp["success"] = g.success;
+    grasp["criteria"] = g.criteria;
+    j["grasp"] = grasp;
+    success = g.success;
+  }
   j["success"] = success;
   json timing = json::object();
   for (int s = 0; s < kStageCount; ++s)

@@ -42,6 +42,42 @@ struct ConvergenceReport {
 };
 ConvergenceReport convergence_report(const SessionData& data, double threshold = 1e-6);
 
+/// Thresholds of a physical grasp's success (issue 3: the object never touches the table after the
+/// lift and ends within 1 cm of where it sat in the hand).
+struct GraspCriteria {
+  double max_drift_m = 0.01;           ///< the object ends within this of where it sat in the hand after the lift
+  double lifted_share = 0.8;           ///< the object rose by at least this share of the lift height
+  double min_touching_share = 0.95;    ///< track: all pads touch for this share of the held time
+  double drift_settle_m = 0.001;       ///< a push has settled when the drift stays within this of its final value
+  double estimate_tolerance_m = 0.002; ///< the estimate has recovered when its error stays below this
+  double eps_contact_threshold = 1e-6; ///< eps_contact (true distances) recovered below this
+};
+
+/// Figures of a physical grasp from the recording and events: phases, lift, in-hand drift,
+/// recovery after each push, contact and estimate quality while held.
+struct GraspReport {
+  double held_at_s = -1, lift_started_s = -1, carrying_from_s = -1;
+  double lifted_m = 0;                     ///< object height at the end minus at the start
+  bool touched_table_after_lift = false;
+  double drift_final_m = 0, drift_max_m = 0;
+  double all_touching_share = 0;           ///< of the held time (phase held and later)
+  double eps_contact_mean = 0, eps_contact_max = 0, eps_contact_true_mean = 0, eps_contact_true_max = 0;
+  double estimate_error_mean_m = 0;
+  struct PushRecovery {
+    double t_s = 0;
+    Vec3 impulse_Ns = Vec3::Zero();
+    double drift_before_m = 0, drift_peak_m = 0;
+    double drift_settle_s = -1;            ///< -1: still moving at the end
+    double estimate_error_peak_m = 0, estimate_recovery_s = -1;
+    double eps_contact_true_peak = 0, eps_contact_true_recovery_s = -1;
+    bool held = true;                      ///< the grasp phase stayed held or later
+  };
+  std::vector<PushRecovery> pushes;
+  nlohmann::json criteria = nlohmann::json::object();  ///< name -> met
+  bool success = false;
+};
+GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria = {});
+
 /// The summary JSON of a run: scenario, object, final values, events, convergence, success.
 nlohmann::json run_summary(const Model& model, const SessionData& data);
 
