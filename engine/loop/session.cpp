@@ -658,10 +658,13 @@ void step_session(const Model& model, SessionData& d) {
       // other directions it keeps the position servo. So the servo's error along J^T n is removed.
       phys->q_servo = phys->q_target;
       phys->finger_torque_Nm.setZero();
-      // Until every pad touches, a touching pad only keeps a light contact, so that the first finger
-      // to arrive does not shove the object across the table.
-      bool all_touching = true;
-      for (const TactileReading& r : d.tactile) all_touching = all_touching && r.touching;
+      // Until every pad touches (the first time), a touching pad only keeps a light contact, so that
+      // the first finger to arrive does not shove the object across the table.
+      bool all_touching = d.phase >= GraspPhase::Held;
+      if (!all_touching) {
+        all_touching = true;
+        for (const TactileReading& r : d.tactile) all_touching = all_touching && r.touching;
+      }
       const double set_point_N = all_touching ? p.grip_force_N : std::min(p.grip_force_N, p.grip_contact_force_N);
       for (int k = 0; k < m_c; ++k) {
         const TactileReading& r = d.tactile[static_cast<size_t>(k)];

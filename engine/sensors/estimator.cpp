@@ -51,10 +51,6 @@ void init_tactile_scratch(const Model& model, TactileScratch& scratch) {
   scratch.correction.setZero();
 }
 
-namespace {
-constexpr double kRelativeDamping = 0.05;
-}  // namespace
-
 int estimator_tactile_update(const Model& model, const Params& params, const ObjectModel& object,
                              const std::vector<TactileReading>& readings, const KinematicsData& pad_kinematics,
                              ObjectEstimate& estimate, TactileScratch& scratch) {
@@ -92,9 +88,8 @@ int estimator_tactile_update(const Model& model, const Params& params, const Obj
   if (used == 0) return 0;
 
   // d c_hat = (W^T)^+ l_hat, damped: W (W^T W + mu^2 I)^-1 l_hat = (W W^T + mu^2 I)^-1 W l_hat.
-  // Damping relative to the information the pads give: a direction few pad normals constrain (the
-  // vertical for a grasp with horizontal normals) is barely moved, not thrown by a small penetration.
-  normal_matrix.diagonal().array() += scratch.damping_m * scratch.damping_m + kRelativeDamping * normal_matrix.trace() / 6.0;
+  normal_matrix.diagonal().array() += scratch.damping_m * scratch.damping_m;
+  normal_matrix.diagonal().head<3>().array() += scratch.relative_damping * normal_matrix.topLeftCorner<3, 3>().trace() / 3.0;
   scratch.correction = normal_matrix.ldlt().solve(rhs);
   estimate.world_T_object = displace(world_T_object, params.estimator_tactile_gain * scratch.correction);
   return used;

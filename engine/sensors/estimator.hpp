@@ -46,6 +46,11 @@ struct TactileScratch {
   /// A touching pad whose predicted |l_hat| exceeds this is ignored as inconsistent with the
   /// estimate (m). Proposed param estimator.tactile_gate_m.
   double gate_m = 0.02;
+  /// Damping of the translation relative to the pads' information: this share of the mean
+  /// translational diagonal of W W^T (sum |n_k|^2 / 3) is added to it, so that a direction few pad
+  /// normals constrain (the vertical of a grasp with nearly horizontal normals) moves slowly and
+  /// vision dominates it. 0: plain Gauss-Newton.
+  double relative_damping = 0.05;
 };
 
 void init_tactile_scratch(const Model& model, TactileScratch& scratch);

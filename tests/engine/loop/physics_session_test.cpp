@@ -27,6 +27,47 @@ TEST(PhysicsSession, ApproachesTouchesAndStartsTheLift) {
   EXPECT_TRUE(d->world_T_object_true.all_finite());
 }
 
+// Grasp force (hybrid control): while the hand closes, each touching finger presses along its pad
+// normal; once every pad touches, the force loop brings each pad's tactile force to the set point
+// (checked over the last 0.1 s of the 0.3 s before the hold starts, when every pad touches), and the command stays capped. (Keeping
+// the object in the hand after that is not yet reliable; issue 3 is open.)
+TEST(PhysicsSession, FingersPressWithTheForceSetPointOnceEveryPadTouches) {
+  auto model = load_model(test::default_config());
+  const Params& params = model->defaults;
+  SessionSetup setup = make_setup(*model, "lift", params, model->object_index("sphere"), 1, 1.8, true);
+  setup.lift_height_m = 0;  // closing and squeezing only
+  auto d = make_session(*model, setup);
+  run_to_end(*model, *d);
+  const Recording& rec = d->recording;
+  const int phase = rec.column("phase"), t_col = rec.column("t");
+  double held_at = -1;
+  for (std::size_t r = 0; r < rec.size() && held_at < 0; ++r)
+    if (static_cast<GraspPhase>(static_cast<int>(rec.at(r, phase))) >= GraspPhase::Held) held_at = rec.at(r, t_col);
+  ASSERT_GE(held_at, 0.0) << "every pad touched for the hold time";
+  // The last 0.1 s before the hold: every pad has touched for 0.2 s, twice the force ramp.
+  constexpr double kSettled_s = 0.1;
+  double sum = 0, command_max = 0, command_before_touch = 0;
+  int n = 0;
+  for (std::size_t r = 0; r < rec.size(); ++r) {
+    const double t = rec.at(r, t_col);
+    for (const PadModel& pad : model->hand.pads) {
+      const double command = rec.at(r, rec.column("fcmd_" + pad.name));
+      command_max = std::max(command_max, command);
+      if (t < 0.5) command_before_touch = std::max(command_before_touch, command);
+      if (t < held_at - kSettled_s || t >= held_at) continue;
+      const double force = rec.at(r, rec.column("f_" + pad.name));
+      EXPECT_GT(force, params.tactile_threshold_N) << pad.name << " at " << t << " s";
+      sum += force;
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 0);
+  EXPECT_NEAR(sum / n, params.grip_force_N, 0.3 * params.grip_force_N) << "mean pad force while every pad touches";
+  EXPECT_LE(command_max, params.grip_force_max_factor * params.grip_force_N + 1e-9);
+  EXPECT_EQ(command_before_touch, 0.0) << "no force is commanded before a pad touches";
+  EXPECT_GT(count(*d, EventType::Touch), 2);
+}
+
 TEST(PhysicsSession, ABlownUpSolverResetsWithAnEvent) {
   auto model = load_model(test::default_config());
   SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index("sphere"), 1, 1.0, true);

@@ -233,12 +233,14 @@ TEST(Estimator, TactileCorrectionSignDrivesPredictedDistanceToZero) {
   p.estimator_tactile_gain = 1.0;
   TactileScratch scratch;
   init_tactile_scratch(*s.model, scratch);
+  scratch.relative_damping = 0.0;  // plain Gauss-Newton
   ASSERT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 1);
   EXPECT_NEAR(scratch.l_hat_m[0], 0.001, 1e-12);  // l_hat > 0: apart
   EXPECT_NEAR(scratch.correction[0], 0.001, 1e-8);  // dc = (W^T)^+ l_hat moves the object to the pad
   EXPECT_NEAR(e.world_T_object.translation_m.x(), 0.0, 1e-8);
   // Moving by dc changes l by -W^T dc: the predicted distance is now zero.
   init_tactile_scratch(*s.model, scratch);
+  scratch.relative_damping = 0.0;
   estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
   EXPECT_NEAR(scratch.l_hat_m[0], 0.0, 1e-8);
 }
@@ -289,6 +291,49 @@ TEST(Estimator, TactileCorrectionUsesOnlyTouchingPadsAndLeavesUnobservableDirect
   ObjectEstimate fresh;
   s.readings[0].touching = true;
   EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, fresh, scratch), 0);
+}
+
+// Three pads around a sphere just below its equator (a fingertip grasp from above), each pressed
+// 1 mm in: the pads hardly constrain the vertical (information 3 sin^2(5 deg) against 3 for the
+// horizontal), so a plain Gauss-Newton step explains the penetration by a vertical move of about
+// 1 mm / sin(5 deg) = 11 mm. The relative damping (0.05 * 3 pads / 3 = 0.05) slows that direction to
+// info / (info + 0.025) of the plain step per update, so that vision, which sees the vertical well,
+// dominates it; horizontal biases are still corrected at nearly the full rate.
+TEST(Estimator, RelativeDampingKeepsAPoorlyConstrainedDirectionFromBeingThrown) {
+  const double r = 0.03, below = 5.0 * M_PI / 180.0, pen = 0.001;
+  std::vector<Vec3> points;
+  for (int k = 0; k < 3; ++k) {
+    const double a = 2.0 * M_PI * k / 3.0;
+    points.push_back((r - pen) * Vec3(std::cos(a) * std::cos(below), std::sin(a) * std::cos(below), -std::sin(below)));
+  }
+  TouchScene s = touch_scene(points, Sphere{r});
+  Params p;
+  p.estimator_tactile_gain = 1.0;
+  TactileScratch scratch;
+  init_tactile_scratch(*s.model, scratch);
+  auto vertical_throw = [&](double relative_damping) {
+    ObjectEstimate e;
+    e.initialised = true;
+    e.world_T_object = s.truth;
+    scratch.relative_damping = relative_damping;
+    EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 3);
+    return (s.truth.inverse() * e.world_T_object).translation_m;
+  };
+  const Vec3 plain = vertical_throw(0.0), damped = vertical_throw(0.05);
+  EXPECT_GT(plain.z(), 0.008) << "Gauss-Newton explains 1 mm of penetration by a large vertical move";
+  const double info = 3.0 * std::pow(std::sin(below), 2), lambda = 0.05 * 3.0 / 3.0;
+  EXPECT_NEAR(damped.z(), plain.z() * info / (info + lambda), 0.05 * plain.z());
+  EXPECT_LT(damped.head<2>().norm(), 1e-6) << "symmetric pads: no horizontal move";
+
+  // A horizontal bias is still corrected.
+  ObjectEstimate e;
+  e.initialised = true;
+  e.world_T_object = s.truth;
+  e.world_T_object.translation_m += s.truth.rotation * Vec3(0.002, 0.0, 0.0);
+  scratch.relative_damping = 0.05;
+  estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
+  EXPECT_LT(std::abs((s.truth.inverse() * e.world_T_object).translation_m.x()), 0.0005)
+      << "one update takes most of a 2 mm horizontal bias";
 }
 
 }  // namespace
