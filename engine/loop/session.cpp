@@ -387,6 +387,10 @@ const char* stage_name(int stage) {
   return stage >= 0 && stage < kStageCount ? names[stage] : "unknown";
 }
 
+const KinematicsData& displayed_kinematics(const SessionData& d) {
+  return d.physics ? d.physics->true_kin : d.planner.kin;
+}
+
 void log_event(SessionData& d, EventType type, const Vec3& v, const Vec3& w) {
   if (d.events.size() >= d.events.capacity()) {
     ++d.events_dropped;

@@ -206,6 +206,10 @@ void reset_session(const Model& model, SessionData& data);
 /// Never throws on numerical trouble: a fault is logged and the session reset.
 void step_session(const Model& model, SessionData& data);
 
+/// The robot's link poses to show: physical sessions the whole simulated (or measured) robot, arm
+/// included; kinematic ones the planned hand (the arm is not simulated there).
+const KinematicsData& displayed_kinematics(const SessionData& data);
+
 /// Appends an event (no allocation while within the reserved capacity).
 void log_event(SessionData& data, EventType type, const Vec3& v = Vec3::Zero(), const Vec3& w = Vec3::Zero());
 

@@ -55,7 +55,7 @@ void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
   s.world_T_object_true = pose_values(d.world_T_object_true);
   s.world_T_object_estimate = pose_values(d.world_T_object_belief);
   s.grasp_target = pose_values(d.grasp_target);
-  const auto& links = d.planner.kin.world_T_link;
+  const auto& links = displayed_kinematics(d).world_T_link;
   for (std::size_t i = 0; i < s.world_T_link.size() && i < links.size(); ++i) s.world_T_link[i] = pose_values(links[i]);
   s.drag_active = d.drag.active;
   for (int i = 0; i < 3; ++i) {

@@ -1,6 +1,8 @@
 // Physical sessions: the ODE world, the sensors and the estimator in the loop.
 #include <gtest/gtest.h>
 
+#include "engine/kinematics/kinematics.hpp"
+#include "engine/loop/snapshot.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "support/test_support.hpp"
 
@@ -66,6 +68,30 @@ TEST(PhysicsSession, FingersPressWithTheForceSetPointOnceEveryPadTouches) {
   EXPECT_LE(command_max, params.grip_force_max_factor * params.grip_force_N + 1e-9);
   EXPECT_EQ(command_before_touch, 0.0) << "no force is commanded before a pad touches";
   EXPECT_GT(count(*d, EventType::Touch), 2);
+}
+
+// What the client draws: a physical session's snapshot carries every link of the simulated robot,
+// the arm included, where forward kinematics of the simulated joints puts it.
+TEST(PhysicsSession, SnapshotCarriesTheWholeSimulatedRobot) {
+  auto model = load_model(test::default_config());
+  const SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index("sphere"), 1, 0.2, true);
+  auto d = make_session(*model, setup);
+  run_to_end(*model, *d);
+  Snapshot snap = make_snapshot(*model);
+  fill_snapshot(*model, *d, snap);
+  const KinematicsData& kin = displayed_kinematics(*d);
+  ASSERT_EQ(snap.world_T_link.size(), model->robot.links.size());
+  std::size_t off_origin = 0;
+  for (std::size_t l = 0; l < model->robot.links.size(); ++l) {
+    const Vec3& p = kin.world_T_link[l].translation_m;
+    for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(snap.world_T_link[l].position_m[static_cast<std::size_t>(i)], p[i]);
+    if (p.norm() > 1e-3) ++off_origin;
+  }
+  // The robot base sits at the world origin (and perhaps the first arm link); all others are placed.
+  EXPECT_GE(off_origin + 2, model->robot.links.size()) << "the arm links are placed, not left at the origin";
+  // The palm is where the simulated arm holds it.
+  const Vec3 palm = kin.world_T_link[static_cast<std::size_t>(model->hand.palm_link)].translation_m;
+  EXPECT_LT((palm - d->hand.world_T_palm.translation_m).norm(), 0.05);
 }
 
 TEST(PhysicsSession, ABlownUpSolverResetsWithAnEvent) {
