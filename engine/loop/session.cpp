@@ -423,26 +423,15 @@ std::vector<std::string> recording_columns(const Model& model) {
 }
 
 std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup& setup, std::size_t recording_rows) {
-  auto d = std::make_unique<SessionData>();
-  d->setup = setup;
-  resize_planner(model, d->planner);
-  resize_contacts(model, d->truth_contacts);
-  d->events.reserve(kEventCapacity);
-  if (recording_rows == 0)
-    recording_rows = static_cast<std::size_t>(std::ceil(setup.duration_s / setup.params.dt_s)) + 2;
-  d->recording = Recording(recording_columns(model), recording_rows);
-  d->row_scratch.resize(d->recording.column_count());
-  apply_setup(model, *d);
-  return d;
+  return make_session(model, setup, recording_rows, nullptr, SafetyConfig{});
 }
 
 std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup& setup, std::size_t recording_rows,
                                           std::shared_ptr<Driver> driver, const SafetyConfig& safety_config) {
-  if (!driver) return make_session(model, setup, recording_rows);
-  if (!setup.physics) throw std::runtime_error("driver: a robot's driver needs a physical session (physics ode)");
+  if (driver && !setup.physics) throw std::runtime_error("driver: a robot's driver needs a physical session (physics ode)");
   auto d = std::make_unique<SessionData>();
   d->hardware_driver = std::move(driver);
-  d->safety_config = safety_config;
+  if (d->hardware_driver) d->safety_config = safety_config;
   d->setup = setup;
   resize_planner(model, d->planner);
   resize_contacts(model, d->truth_contacts);
