@@ -1,7 +1,8 @@
 #include "engine/loop/recording.hpp"
 
 #include <cassert>
-#include <cstdio>
+#include <charconv>
+#include <string>
 
 namespace graspd::engine {
 
@@ -29,20 +30,37 @@ std::span<const double> Recording::row(std::size_t i) const {
 }
 
 void Recording::write_csv(std::ostream& out, double from_s, double to_s) const {
-  for (std::size_t c = 0; c < columns_.size(); ++c) out << (c ? "," : "") << columns_[c];
-  out << '\n';
+  // Formatted into one buffer written in large blocks: std::to_chars with precision 9 gives the
+  // same characters as printf's %.9g (the standard defines it so) at a fraction of the cost, and
+  // the stream sees a few writes instead of two per value.
+  std::string buf;
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
+    if (c) buf += ',';
+    buf += columns_[c];
+  }
+  buf += '\n';
   const int t_col = column("t");
-  char buf[32];
+  constexpr std::size_t kMaxValueChars = 32;  // "-1.23456789e-308" is 16
+  constexpr std::size_t kFlushBytes = 1 << 16;
   for (std::size_t r = 0; r < size_; ++r) {
     const auto values = row(r);
     if (t_col >= 0 && (values[t_col] < from_s || values[t_col] > to_s)) continue;
+    std::size_t at = buf.size();
+    buf.resize(at + values.size() * (kMaxValueChars + 1) + 1);
     for (std::size_t c = 0; c < values.size(); ++c) {
-      std::snprintf(buf, sizeof buf, "%.9g", values[c]);
-      if (c) out << ',';
-      out << buf;
+      if (c) buf[at++] = ',';
+      const auto res = std::to_chars(buf.data() + at, buf.data() + at + kMaxValueChars, values[c],
+                                     std::chars_format::general, 9);
+      at = static_cast<std::size_t>(res.ptr - buf.data());
     }
-    out << '\n';
+    buf[at++] = '\n';
+    buf.resize(at);
+    if (buf.size() >= kFlushBytes) {
+      out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+      buf.clear();
+    }
   }
+  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
 }
 
 }  // namespace graspd::engine
