@@ -25,6 +25,9 @@ struct ServerConfig {
   double publish_rate_hz = 240;           ///< the publisher's tick; client rates are up to 120 Hz
   double max_client_rate_hz = 120;
   int io_threads = 2;
+  /// > 0: the io threads run SCHED_FIFO at this priority (below the loops' 80), so that the
+  /// publisher and the socket writes are not queued behind the machine's ordinary processes.
+  int io_realtime_priority = 0;
   ManagerOptions manager;
 };
 

@@ -220,6 +220,9 @@ int main(int argc, char** argv) {
                         "seconds of 1 kHz telemetry kept per session")
       ->capture_default_str();
   serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
+  serve_cmd->add_flag_function(
+      "--realtime-io", [&serve_o](std::int64_t) { serve_o.config.io_realtime_priority = 10; },
+      "also run the io threads (publisher, sockets) SCHED_FIFO, at priority 10 below the loops' 80");
   serve_cmd->add_option("--capacity", serve_o.capacity_file,
                         "a `graspd bench-rt --find-max --json FILE` result: admit at most its max_sessions")
       ->check(CLI::ExistingFile);

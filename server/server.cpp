@@ -6,7 +6,10 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cstring>
 #include <iostream>
+#include <pthread.h>
+#include <sched.h>
 #include <thread>
 
 #include "engine/model/model.hpp"
@@ -283,11 +286,41 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
         next_ -= std::chrono::nanoseconds(offset);
     }
     timer_.expires_at(next_);
+    wait();
+  }
+
+  void wait() {
     timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || self->stopped_) return;
+      if (self->defer_for_fresh_snapshot()) return;
       self->tick();
       self->schedule();
     });
+  }
+
+  // The phase above is that of an earlier tick; when this tick's loop step ran long, its snapshot
+  // is not out yet at the wake-up and the frames would carry the previous one (up to 1.2 ms old).
+  // Then wait once for the next one, due 1 ms after the newest (30 us of slack). A loop that is
+  // paused still publishes every tick; one that is stalled (no snapshot for over 1 ms) is not
+  // waited for.
+  bool defer_for_fresh_snapshot() {
+    if (deferred_) {
+      deferred_ = false;
+      return false;
+    }
+    const auto s = phase_session_.lock();
+    if (!s) return false;
+    const std::int64_t newest_ns = s->snapshot_wall_ns();
+    if (newest_ns <= 0) return false;
+    constexpr std::int64_t kFreshNs = 350000, kLoopPeriodNs = 1000000, kSlackNs = 30000;
+    const std::int64_t now_ns = ServerSession::now_ns();
+    const std::int64_t due_ns = newest_ns + kLoopPeriodNs + kSlackNs;
+    if (now_ns - newest_ns <= kFreshNs || due_ns <= now_ns) return false;
+    deferred_ = true;
+    timer_.expires_at(std::chrono::steady_clock::time_point(
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::nanoseconds(due_ns))));
+    wait();
+    return true;
   }
 
   void tick() {
@@ -298,6 +331,7 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
     }
     std::size_t phase_clients = 0;
     std::int64_t phase_wall_ns = 0;
+    std::shared_ptr<ServerSession> phase_session;
     for (const auto& s : ctx_.sessions.list()) {
       const auto events = s->pump();
       const auto clients = s->clients();
@@ -322,7 +356,7 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
             pickup_ns = ServerSession::now_ns();
             telemetry = std::make_shared<const std::string>(telemetry_frame(*s->model, *snap, ++s->telemetry_seq));
             wall_ns = snap->wall_ns;
-            if (clients.size() >= phase_clients) phase_clients = clients.size(), phase_wall_ns = wall_ns;
+            if (clients.size() >= phase_clients) phase_clients = clients.size(), phase_wall_ns = wall_ns, phase_session = s;
           }
           c->offer_telemetry(telemetry, wall_ns, pickup_ns);
         }
@@ -344,7 +378,14 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
         }
       }
     }
-    loop_phase_wall_ns_ = phase_wall_ns;
+    // Kept from the last tick that built a frame (the loop's phase is fixed by its deadlines);
+    // dropped with the session.
+    if (phase_session) {
+      loop_phase_wall_ns_ = phase_wall_ns;
+      phase_session_ = phase_session;
+    } else if (phase_session_.expired()) {
+      loop_phase_wall_ns_ = 0;
+    }
   }
 
   net::steady_timer timer_;
@@ -352,6 +393,8 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
   std::chrono::steady_clock::time_point next_;
   double next_expiry_s_ = 0;
   bool stopped_ = false;
+  bool deferred_ = false;                    ///< this wake-up already waited for a fresh snapshot
+  std::weak_ptr<ServerSession> phase_session_;  ///< the session whose phase the wake-ups follow
   std::int64_t loop_phase_wall_ns_ = 0;  ///< wall_ns of a recent snapshot (steady clock), 0: none
 };
 
@@ -407,9 +450,23 @@ int serve(ServeOptions o) {
   std::cout << "graspd serve: listening on http://" << shown << ":" << ctx->config.port << "/ (API at /api/v1"
             << (c.token.empty() ? "" : ", token required for control") << ")" << std::endl;
 
+  // --realtime-io: the io threads under SCHED_FIFO below the loops. Under ordinary scheduling the
+  // publisher's wake-up and the 20 clients' socket writes waited behind the other processes for
+  // milliseconds (telemetry p99 2-3 ms at load 2 on 2 cores; 0.6 ms with this).
+  const int io_priority = c.io_realtime_priority;
+  auto run_io = [&ioc, io_priority] {
+    if (io_priority > 0) {
+      sched_param sp{};
+      sp.sched_priority = io_priority;
+      if (const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); err != 0)
+        std::cerr << "warning: SCHED_FIFO for the io threads not granted (" << std::strerror(err)
+                  << "); they run with ordinary scheduling\n";
+    }
+    ioc.run();
+  };
   std::vector<std::thread> threads;
-  for (int i = 1; i < c.io_threads; ++i) threads.emplace_back([&ioc] { ioc.run(); });
-  ioc.run();
+  for (int i = 1; i < c.io_threads; ++i) threads.emplace_back(run_io);
+  run_io();
   for (auto& t : threads) t.join();
   ctx->sessions.stop_all();
   std::cout << "graspd serve: stopped" << std::endl;

@@ -91,6 +91,8 @@ class ServerSession {
   nlohmann::json recent_events(std::size_t n);
   const std::vector<std::string>& columns() const { return runner_->columns(); }
   engine::LoopTiming loop_timing() const { return runner_->timing(); }
+  /// wall_ns of the loop's newest snapshot (not yet pumped), 0 before the first.
+  std::int64_t snapshot_wall_ns() const { return runner_->snapshot_wall_ns(); }
   double tick_cost_mean_s() const { return runner_->tick_cost_mean_s(); }
   /// The loop thread's CPU time over its wall time (share of one core); 0 before 0.2 s.
   double loop_cpu_share() const {

@@ -197,7 +197,9 @@ void SessionRunner::publish_outputs() {
   s.loop.missed_ticks = missed_.load(std::memory_order_relaxed);
   s.loop.consecutive_missed = consecutive_.load(std::memory_order_relaxed);
   s.loop.max_consecutive_missed = max_consecutive_.load(std::memory_order_relaxed);
+  const std::int64_t wall_ns = s.wall_ns;
   snapshots_.publish();
+  snapshot_wall_ns_.store(wall_ns, std::memory_order_release);
 }
 
 double SessionRunner::tick_cost_mean_s() const {

@@ -63,6 +63,8 @@ class SessionRunner {
 
   /// The latest snapshot (one reader at a time: the caller serialises readers).
   Latest<Snapshot>& snapshots() { return snapshots_; }
+  /// wall_ns (steady clock) of the newest published snapshot, 0 before the first; any thread.
+  std::int64_t snapshot_wall_ns() const { return snapshot_wall_ns_.load(std::memory_order_acquire); }
   /// Recording rows and events for the server (one consumer at a time).
   RowQueue& rows() { return rows_; }
   SpscQueue<Event>& events() { return events_; }
@@ -112,6 +114,7 @@ class SessionRunner {
   std::atomic<std::int64_t> rows_dropped_{0}, events_dropped_{0};
   std::atomic<std::int64_t> step_count_{0}, step_ns_{0};
   std::atomic<std::int64_t> cpu_ns_{0}, wall_ns_{0}, lost_{0};
+  std::atomic<std::int64_t> snapshot_wall_ns_{0};
 };
 
 }  // namespace graspd::engine
