@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 
 namespace graspd::engine {
 namespace {
@@ -14,7 +16,76 @@ Vec6 palm_twist_from_q(const Eigen::Ref<const Eigen::VectorXd>& dq_palm, double 
   return twist;
 }
 
+/// Centres along a segment of `length` (centred on 0 along `axis`), spaced at most `spacing`.
+void add_segment_spheres(int link, const Pose& link_T_geometry, const Vec3& axis, double length, double radius,
+                         double spacing, std::vector<ClearanceSphere>& out) {
+  const int n = std::max(1, static_cast<int>(std::ceil(length / spacing)) + 1);
+  for (int i = 0; i < n; ++i) {
+    const double u = n == 1 ? 0.0 : -0.5 * length + length * i / (n - 1);
+    ClearanceSphere s;
+    s.link = link;
+    s.centre_link_m = link_T_geometry * Vec3(axis * u);
+    s.radius_m = radius;
+    out.push_back(s);
+  }
+}
+
 }  // namespace
+
+std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model) {
+  const RobotModel& robot = model.robot;
+  std::vector<int> links{model.hand.palm_link};
+  for (int j : model.hand.subtree_joints) links.push_back(robot.joints[j].child_link);
+  std::vector<ClearanceSphere> out;
+  for (int link : links) {
+    const std::size_t first = out.size();
+    for (const LinkGeometry& g : robot.links[static_cast<size_t>(link)].collisions) {
+      const Pose& T = g.link_T_geometry;
+      if (const auto* sphere = std::get_if<Sphere>(&g.shape)) {
+        add_segment_spheres(link, T, Vec3::UnitZ(), 0.0, sphere->radius_m, 1.0, out);
+      } else if (const auto* cyl = std::get_if<Cylinder>(&g.shape)) {
+        add_segment_spheres(link, T, Vec3::UnitZ(), 2.0 * cyl->half_length_m, cyl->radius_m, cyl->radius_m, out);
+      } else if (const auto* cap = std::get_if<Capsule>(&g.shape)) {
+        add_segment_spheres(link, T, Vec3::UnitZ(), 2.0 * cap->half_length_m, cap->radius_m, cap->radius_m, out);
+      } else if (const auto* box = std::get_if<Box>(&g.shape)) {
+        // Spheres of the thinnest half extent on a grid over the box's mid-plane.
+        Eigen::Index thin = 0;
+        box->half_extents_m.minCoeff(&thin);
+        const double r = box->half_extents_m[thin];
+        const int a = static_cast<int>((thin + 1) % 3), b = static_cast<int>((thin + 2) % 3);
+        const double ha = box->half_extents_m[a] - r, hb = box->half_extents_m[b] - r;
+        const int na = std::max(1, static_cast<int>(std::ceil(2.0 * ha / r)) + 1);
+        const int nb = std::max(1, static_cast<int>(std::ceil(2.0 * hb / r)) + 1);
+        for (int i = 0; i < na; ++i)
+          for (int k = 0; k < nb; ++k) {
+            Vec3 c = Vec3::Zero();
+            c[a] = na == 1 ? 0.0 : -ha + 2.0 * ha * i / (na - 1);
+            c[b] = nb == 1 ? 0.0 : -hb + 2.0 * hb * k / (nb - 1);
+            ClearanceSphere s;
+            s.link = link;
+            s.centre_link_m = T * c;
+            s.radius_m = r;
+            out.push_back(s);
+          }
+      }
+      // Other shapes (meshes, ellipsoids) on hand links are not covered.
+    }
+    // On a pad's link, the spheres at the pad are the pad's (the contact term's) business.
+    for (const PadModel& pad : model.hand.pads) {
+      if (pad.link != link) continue;
+      for (std::size_t i = first; i < out.size();) {
+        ClearanceSphere& s = out[i];
+        s.on_pad_link = true;
+        if ((s.centre_link_m - pad.position_link_m).norm() < s.radius_m + 0.5 * pad.radius_m) {
+          out.erase(out.begin() + static_cast<std::ptrdiff_t>(i));
+        } else {
+          ++i;
+        }
+      }
+    }
+  }
+  return out;
+}
 
 void resize_planner(const Model& model, PlannerData& data) {
   const int m_c = model.pad_count();
@@ -54,6 +125,20 @@ void resize_planner(const Model& model, PlannerData& data) {
       if (moved[model.hand.pads[k].link]) data.pads_below_theta[c].push_back(k);
   }
   data.pending_object_twist.setZero();
+  if (n > kMaxPlannerColumns) throw std::invalid_argument("planner: more hand columns than kMaxPlannerColumns");
+  data.clearance_spheres = hand_clearance_spheres(model);
+  for (ClearanceSphere& s : data.clearance_spheres) {
+    s.columns = 0;
+    for (int c = 0; c < model.finger_dof_count(); ++c)
+      for (int j : data.joints_below_theta[static_cast<size_t>(c)])
+        if (robot.joints[j].child_link == s.link) s.columns |= 1u << c;
+  }
+  data.clearance_J.setZero(kMaxClearanceRows, n);
+  data.clearance_rhs.setZero(kMaxClearanceRows);
+  data.clearance_gap.setZero(kMaxClearanceRows);
+  data.clearance_JJt.setZero(kMaxClearanceRows, kMaxClearanceRows);
+  data.clearance_fix.setZero(n);
+  data.clearance_rows = 0;
 }
 
 Evaluation evaluate_configuration(const Model& model, const Params& params, const HandConfiguration& q,
@@ -133,6 +218,75 @@ void grasp_gradient_at_base(const Model& model, const Params& params, const Hand
   data.gradient_evaluations = static_cast<int>(2 * (m_theta + 6));
 }
 
+/// The link-clearance task, above the contact and null-space terms: every clearance sphere whose
+/// gap to the object is below its margin (or closing in on it faster than an exponential approach
+/// at gamma_c) gets a row d(gap)/dq; the step is changed within the least norm so that each row
+/// gets its gap change: step += J^+ (rhs - J step). The closest spheres win when there are more
+/// than kMaxClearanceRows. Margins: params.link_clearance_m for the palm and links without pads;
+/// -grip_search_depth_m for the rest of a pad's link (it may press as far as the pad aims).
+void apply_link_clearance(const Model& model, const Params& params, const ObjectModel& object,
+                          const Pose& world_T_object, const HandConfiguration& q, PlannerData& data) {
+  constexpr double kZone_m = 0.005;       // rows start this far above their margin
+  constexpr double kDamping = 1e-2;       // of J J^T: rows of neighbouring spheres are alike
+  const auto m_theta = static_cast<int>(q.theta_rad.size());
+  const int n = m_theta + 6;
+  const double L = params.length_scale_m, dt = params.dt_s;
+  const double reach_m = bounding_radius_m(object.shape) + kZone_m + params.link_clearance_m;
+  const Pose object_T_world = world_T_object.inverse();
+  const Vec3& palm = q.world_T_palm.translation_m;
+  const RobotModel& robot = model.robot;
+  int rows = 0;
+  data.clearance_min_gap_m = std::numeric_limits<double>::infinity();
+  for (const ClearanceSphere& sphere : data.clearance_spheres) {
+    const Vec3 centre = data.kin.world_T_link[static_cast<size_t>(sphere.link)] * sphere.centre_link_m;
+    if ((centre - world_T_object.translation_m).norm() > reach_m + sphere.radius_m) continue;
+    const SurfacePoint sp = nearest_surface_point(object.shape, object_T_world * centre);
+    const double gap = sp.signed_distance_m - sphere.radius_m;
+    if (!sphere.on_pad_link) data.clearance_min_gap_m = std::min(data.clearance_min_gap_m, gap);
+    const double margin = sphere.on_pad_link ? -params.grip_search_depth_m : params.link_clearance_m;
+    if (gap >= margin + kZone_m) continue;
+    const Vec3 normal = world_T_object.rotation * sp.normal;
+    Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxPlannerColumns> row(n);
+    row.setZero();
+    for (int c = 0; c < m_theta; ++c) {
+      if (!(sphere.columns & (1u << c))) continue;
+      const int j = robot.dof_joints[static_cast<size_t>(model.hand.finger_dofs[static_cast<size_t>(c)])];
+      const Vec3& axis = data.kin.joint_axis_world[static_cast<size_t>(j)];
+      row[c] = robot.joints[static_cast<size_t>(j)].type == JointType::Prismatic
+                   ? normal.dot(axis)
+                   : normal.dot(axis.cross(centre - data.kin.joint_origin_world_m[static_cast<size_t>(j)]));
+    }
+    for (int i = 0; i < 3; ++i) row[m_theta + i] = normal[i] * L;
+    row.segment<3>(m_theta + 3) = (centre - palm).cross(normal);
+    const double wanted = params.gamma_c_per_s * (margin - gap) * dt;
+    if (gap >= margin && row.dot(data.step.transpose()) >= wanted) continue;  // not closing in too fast
+    // Into the next free slot, or over the least urgent row when full.
+    int slot = rows;
+    if (rows == kMaxClearanceRows) {
+      slot = 0;
+      for (int r = 1; r < rows; ++r)
+        if (data.clearance_gap[r] > data.clearance_gap[slot]) slot = r;
+      if (data.clearance_gap[slot] <= gap - margin) continue;
+    }
+    data.clearance_J.row(slot).head(n) = row;
+    data.clearance_rhs[slot] = wanted;
+    data.clearance_gap[slot] = gap - margin;
+    if (slot == rows) ++rows;
+  }
+  data.clearance_rows = rows;
+  if (rows == 0) return;
+  const auto J = data.clearance_J.topLeftCorner(rows, n);
+  data.clearance_JJt.resize(rows, rows);
+  data.clearance_JJt.noalias() = J * J.transpose();
+  data.clearance_JJt.diagonal().array() += kDamping * kDamping;
+  ClearanceVector residual = data.clearance_rhs.head(rows);
+  residual.noalias() -= J * data.step;
+  const Eigen::LLT<ClearanceSquare> llt(data.clearance_JJt);
+  const ClearanceVector x = llt.solve(residual);
+  data.clearance_fix.noalias() = J.transpose() * x;
+  data.step += data.clearance_fix;
+}
+
 }  // namespace
 
 void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
@@ -186,6 +340,8 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
     data.null_step.setZero();
   }
   data.step = (data.contact_step + data.null_step) * dt;  // beta = dt
+  data.clearance_rows = 0;
+  if (data.link_clearance && params.link_clearance_m > 0.0) apply_link_clearance(model, params, object, world_T_object, q, data);
 
   // Object-motion compensation V_c^q dc, applied unscaled, first in line for the palm's caps.
   data.pending_object_twist += object_twist;

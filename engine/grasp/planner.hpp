@@ -7,6 +7,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <cstdint>
+#include <vector>
 
 #include "engine/grasp/evaluation.hpp"
 
@@ -17,6 +19,26 @@ struct HandConfiguration {
   Pose world_T_palm;
   Eigen::VectorXd theta_rad;  ///< HandModel::finger_dofs order
 };
+
+/// A sphere covering part of a hand link's collision geometry: the link-clearance task keeps it
+/// off the object. Built from the URDF collision shapes of the palm and the finger links.
+struct ClearanceSphere {
+  int link = -1;
+  Vec3 centre_link_m = Vec3::Zero();
+  double radius_m = 0.0;
+  bool on_pad_link = false;    ///< on a link that carries a pad: it may press like the pad
+  std::uint32_t columns = 0;   ///< bit c: theta column c moves it
+};
+
+/// The most rows the link-clearance task takes in one step (the closest spheres).
+inline constexpr int kMaxClearanceRows = 12;
+/// The most columns of q (finger joints + 6) the planner supports.
+inline constexpr int kMaxPlannerColumns = 32;
+using ClearanceMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxClearanceRows,
+                                      kMaxPlannerColumns>;
+using ClearanceSquare = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxClearanceRows,
+                                      kMaxClearanceRows>;
+using ClearanceVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxClearanceRows, 1>;
 
 /// Everything the planner computes and needs per session, sized once (`resize_planner`).
 struct PlannerData {
@@ -39,7 +61,21 @@ struct PlannerData {
   Vec6 pending_object_twist = Vec6::Zero();  ///< compensation not yet applied (step caps)
   Eigen::VectorXd distance_target_m;  ///< per pad: the l the contact term drives to (0, or a grip penetration < 0)
   int gradient_evaluations = 0;
+  // Link clearance: a task above the contact and null-space terms, for a hand whose links are
+  // solid (physical sessions); the paper's free-floating hand passes through the object.
+  bool link_clearance = false;
+  std::vector<ClearanceSphere> clearance_spheres;
+  ClearanceMatrix clearance_J;        ///< rows: d(gap)/dq of the active spheres (dimensionless q)
+  ClearanceVector clearance_rhs;      ///< the gap change each active row asks for this step
+  ClearanceVector clearance_gap;      ///< scratch
+  ClearanceSquare clearance_JJt;
+  int clearance_rows = 0;             ///< active rows of the last step
+  double clearance_min_gap_m = 0.0;   ///< smallest gap (sphere surface to object) of a non-pad link, last step
+  Eigen::VectorXd clearance_fix;      ///< scratch: n
 };
+
+/// The clearance spheres of a model's hand (palm and finger links), for PlannerData.
+std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model);
 
 void resize_planner(const Model& model, PlannerData& data);
 

@@ -28,6 +28,7 @@ struct Params {
   double pad_alignment_weight = 0.5;     ///< prefers pad normals that face the object normal
   double grip_balance_weight = 1.0;      ///< prefers pad normals whose sum lies along the palm normal
   double contact_weight = 1.0;           ///< M_l = contact_weight * I
+  double link_clearance_m = 0.003;       ///< physics: the hand's links (not the pads) keep this off the object; 0: off
 
   // Evaluation functions, grasp-math.md section 4.
   double weight_velocity_1 = 0.0;

@@ -85,5 +85,88 @@ TEST(Planner, CompensationFollowsAMovingObject) {
   EXPECT_LT(worst, 1e-5);
 }
 
+// The clearance spheres cover the collision geometry of the palm and the finger links: every point
+// on a link cylinder's axis lies within a sphere radius of a sphere of that link, except at a pad,
+// whose spheres are left to the contact term.
+TEST(Planner, ClearanceSpheresCoverTheHandLinks) {
+  auto m = load_model(test::default_config());
+  const std::vector<ClearanceSphere> spheres = hand_clearance_spheres(*m);
+  ASSERT_FALSE(spheres.empty());
+  std::vector<int> links{m->hand.palm_link};
+  for (int j : m->hand.subtree_joints) links.push_back(m->robot.joints[static_cast<size_t>(j)].child_link);
+  int checked = 0;
+  for (int link : links) {
+    for (const LinkGeometry& g : m->robot.links[static_cast<size_t>(link)].collisions) {
+      const auto* cyl = std::get_if<Cylinder>(&g.shape);
+      if (!cyl) continue;
+      for (int i = 0; i <= 20; ++i) {
+        const Vec3 x = g.link_T_geometry * Vec3(0, 0, cyl->half_length_m * (-1.0 + 0.1 * i));
+        bool at_pad = false;
+        for (const PadModel& pad : m->hand.pads)
+          at_pad = at_pad || (pad.link == link && (x - pad.position_link_m).norm() < cyl->radius_m + pad.radius_m);
+        if (at_pad) continue;
+        double nearest = 1.0;
+        for (const ClearanceSphere& s : spheres)
+          if (s.link == link) nearest = std::min(nearest, (s.centre_link_m - x).norm() - s.radius_m);
+        EXPECT_LE(nearest, 1e-9) << m->robot.links[static_cast<size_t>(link)].name << " point " << i;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100);
+  for (const ClearanceSphere& s : spheres) {
+    EXPECT_GT(s.radius_m, 0.0);
+    for (const PadModel& pad : m->hand.pads)
+      if (pad.link == s.link) {
+        EXPECT_TRUE(s.on_pad_link);
+        EXPECT_GE((s.centre_link_m - pad.position_link_m).norm(), s.radius_m + 0.5 * pad.radius_m);
+      }
+  }
+}
+
+// Smallest gap between the object and a clearance sphere on a link without a pad.
+double min_link_gap_m(const Model& m, const PlannerData& data, const ObjectModel& object, const Pose& world_T_object) {
+  double gap = 1.0;
+  for (const ClearanceSphere& s : hand_clearance_spheres(m)) {
+    if (s.on_pad_link) continue;
+    const Vec3 centre = data.kin.world_T_link[static_cast<size_t>(s.link)] * s.centre_link_m;
+    gap = std::min(gap, nearest_surface_point(object.shape, world_T_object.inverse() * centre).signed_distance_m -
+                            s.radius_m);
+  }
+  return gap;
+}
+
+// The paper's free-floating hand ends with links inside a big object; with the link-clearance task
+// (physical sessions) the same start ends with every link outside it, the pads still closing in.
+TEST(Planner, LinkClearanceKeepsTheLinksOutOfTheObject) {
+  auto m = load_model(test::default_config());
+  Pose object_pose;
+  object_pose.translation_m = {0.5, 0.0, 0.8};
+  ObjectModel object = test::every_shape()[0];
+  object.shape = Box{Vec3(0.03, 0.03, 0.035)};
+  double gap_without = 0, gap_with = 0, contact_with = 0, contact_first = 0;
+  int rows_seen = 0;
+  for (const bool clearance : {false, true}) {
+    PlannerData data;
+    resize_planner(*m, data);
+    data.link_clearance = clearance;
+    HandConfiguration q = start_near(*m, object_pose);
+    plan_step(*m, m->defaults, object, object_pose, Vec6::Zero(), q, data);
+    contact_first = data.evaluation.contact;
+    for (int i = 0; i < 3000; ++i) {
+      plan_step(*m, m->defaults, object, object_pose, Vec6::Zero(), q, data);
+      if (clearance) rows_seen = std::max(rows_seen, data.clearance_rows);
+    }
+    plan_step(*m, m->defaults, object, object_pose, Vec6::Zero(), q, data);  // FK at the final q
+    (clearance ? gap_with : gap_without) = min_link_gap_m(*m, data, object, object_pose);
+    if (clearance) contact_with = data.evaluation.contact;
+  }
+  EXPECT_LT(gap_without, -0.005) << "the free-floating hand was expected to pass through the box";
+  EXPECT_GT(gap_with, -0.001);
+  EXPECT_GT(rows_seen, 0);
+  EXPECT_LE(rows_seen, kMaxClearanceRows);
+  EXPECT_LT(contact_with, 0.1 * contact_first);
+}
+
 }  // namespace
 }  // namespace graspd::engine
