@@ -138,6 +138,7 @@ void apply_physics_setup(const Model& model, SessionData& d) {
     d.joint_position_measured_rad.setZero(model.robot.dof_count());
     d.joint_torque_Nm.setZero(model.robot.dof_count());
     d.grip_force_command_N.setZero(model.pad_count());
+    d.planner.link_clearance = true;  // solid links
     p.sim_driver = std::make_unique<SimulationDriver>(model, *p.world, p.state, p.rng, d.params);
     const DriverInfo info = driver_info_for(model, s.params.dt_s);
     if (p.sim_driver->init(info, "{}") != DriverResult::Ok) throw std::runtime_error(p.sim_driver->last_error());
@@ -419,6 +420,8 @@ std::vector<std::string> recording_columns(const Model& model) {
   c.emplace_back("in_hand_drift_m");
   c.emplace_back("est_error_m");
   for (const char* name : {"palm_meas_x", "palm_meas_y", "palm_meas_z", "palm_tilt_rad"}) c.emplace_back(name);
+  c.emplace_back("clearance_rows");
+  c.emplace_back("link_gap_min_m");
   return c;
 }
 
@@ -607,28 +610,31 @@ void step_session(const Model& model, SessionData& d) {
     for (int i = 0; i < 3; ++i) row[11 + m_c + m_theta + i] = palm[i];
     const bool in_hand = phys && (d.phase == GraspPhase::Held || d.phase == GraspPhase::Lifting ||
                                   d.phase == GraspPhase::Carrying);
-    if (!in_hand) {
+    const bool from_measured = in_hand || (phys && d.phase == GraspPhase::Closing);
+    if (!from_measured) {
       d.last_step = plan_step(model, p, object, target, dc, d.hand, d.planner);
     } else {
-      // Plan from the measured state (encoders), as a robot must: contact distances are then the
-      // ones the real fingers have, whatever the servo lag or a blocked finger. The step moves the
-      // command, which stays within a bounded lead of the measured state.
+      // Plan from the measured state (encoders), as a robot must: contact distances and link
+      // clearances are then the ones the real hand has, whatever the servo lag, the arm's
+      // tracking error or a blocked finger. The step moves the command, which stays within a
+      // bounded lead of the measured state.
       HandConfiguration& q = phys->at_measured_palm;
       q.world_T_palm = phys->measured_kin.world_T_link[model.hand.palm_link];
       for (int i = 0; i < m_theta; ++i) q.theta_rad[i] = d.joint_position_measured_rad[model.hand.finger_dofs[i]];
       const Pose before = q.world_T_palm;
       phys->theta_before = q.theta_rad;
       d.last_step = plan_step(model, p, object, target, dc, q, d.planner);
-      // The palm carries the object: it moves with the object's own motion and the lift (the
-      // compensation of Eqn 26), not to close contact distances, which the force-controlled
-      // fingers keep; the planner's finger step is taken.
-      const Vec6 carry = object_to_palm_twist(before.translation_m, target.translation_m) * dc;
-      d.hand.world_T_palm = displace(d.hand.world_T_palm, carry);
+      // Closing: the planned palm step is taken. In the hand: the palm carries the object; it
+      // moves with the object's own motion and the lift (the compensation of Eqn 26), not to
+      // close contact distances, which the force-controlled fingers keep.
+      const Vec6 palm_step = in_hand ? Vec6(object_to_palm_twist(before.translation_m, target.translation_m) * dc)
+                                     : twist_between(before, q.world_T_palm);
+      d.hand.world_T_palm = displace(d.hand.world_T_palm, palm_step);
       Vec6 lead = twist_between(q.world_T_palm, d.hand.world_T_palm);
       const double lead_m = lead.head<3>().norm(), lead_rad = lead.tail<3>().norm();
       if (lead_m > kPalmLead_m) lead.head<3>() *= kPalmLead_m / lead_m;
       if (lead_rad > kPalmLead_rad) lead.tail<3>() *= kPalmLead_rad / lead_rad;
-      d.hand.world_T_palm = displace(q.world_T_palm, lead);
+      d.hand.world_T_palm = displace(before, lead);
       for (int i = 0; i < m_theta; ++i)
         d.hand.theta_rad[i] = std::clamp(d.hand.theta_rad[i] + q.theta_rad[i] - phys->theta_before[i],
                                          q.theta_rad[i] - kFingerLead_rad, q.theta_rad[i] + kFingerLead_rad);
@@ -746,6 +752,8 @@ void step_session(const Model& model, SessionData& d) {
       for (int i = 0; i < 3; ++i) tail[17 + 4 * m_c + 2 + i] = palm_true.translation_m[i];
       tail[17 + 4 * m_c + 5] = std::acos(std::clamp(-palm_true.rotation.col(2).z(), -1.0, 1.0));
     }
+    tail[17 + 4 * m_c + 6] = d.planner.clearance_rows;
+    tail[17 + 4 * m_c + 7] = std::isfinite(d.planner.clearance_min_gap_m) ? d.planner.clearance_min_gap_m : 1.0;
     const auto out = d.recording.append();
     for (std::size_t i = 0; i < out.size(); ++i) out[i] = row[i];
   });
