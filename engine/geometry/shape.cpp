@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -292,7 +293,14 @@ SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
     const double r = x.norm();
     return {Vec3::Zero(), r > 0.0 ? Vec3(x / r) : Vec3::UnitZ(), r};
   }
-  // Pass 1: the plane that x is farthest in front of (inside: all distances <= 0).
+  // Pass 1: the plane that x is farthest in front of (inside: all distances <= 0). The planes
+  // that see x (s > 0) are kept with their s on the stack (up to kMaxKept; a larger hull
+  // recomputes s in pass 2): pass 2 then visits only them, in the same order.
+  constexpr std::size_t kMaxKept = 512;
+  std::array<double, kMaxKept> kept_s;
+  std::array<std::uint32_t, kMaxKept> kept_k;
+  const bool keep = count <= kMaxKept;
+  std::size_t kept = 0;
   double max_plane = -kInf;
   std::size_t max_plane_k = 0;
   for (std::size_t k = 0; k < count; ++k) {
@@ -300,6 +308,11 @@ SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
     if (s > max_plane) {
       max_plane = s;
       max_plane_k = k;
+    }
+    if (keep && s > 0.0) {
+      kept_s[kept] = s;
+      kept_k[kept] = static_cast<std::uint32_t>(k);
+      ++kept;
     }
   }
   if (max_plane <= 0.0) {  // inside: the nearest plane
@@ -329,17 +342,25 @@ SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
       best_interior = interior;
     }
   };
-  try_triangle(max_plane_k);
-  for (std::size_t k = 0; k < count; ++k) {
-    if (k == max_plane_k) continue;
-    const double s = h.plane_normals[k].dot(x) - h.plane_offsets_m[k];
-    if (s <= 0.0 || s * s >= best_sq) continue;
+  const auto consider = [&](std::size_t k, double s) {
+    if (s * s >= best_sq) return;
     if (spheres) {  // the triangle is at least |x - c| - radius away
       const Eigen::Vector4d& ball = h.triangle_spheres_m[k];
       const double reach = ball[3] + best_d;
-      if ((x - ball.head<3>()).squaredNorm() >= reach * reach) continue;
+      if ((x - ball.head<3>()).squaredNorm() >= reach * reach) return;
     }
     try_triangle(k);
+  };
+  try_triangle(max_plane_k);
+  if (keep) {
+    for (std::size_t i = 0; i < kept; ++i)
+      if (kept_k[i] != max_plane_k) consider(kept_k[i], kept_s[i]);
+  } else {
+    for (std::size_t k = 0; k < count; ++k) {
+      if (k == max_plane_k) continue;
+      const double s = h.plane_normals[k].dot(x) - h.plane_offsets_m[k];
+      if (s > 0.0) consider(k, s);
+    }
   }
   if (best_interior) {  // on a face: the exact projection onto its plane
     const Vec3& n = h.plane_normals[best_k];
