@@ -218,6 +218,44 @@ void grasp_gradient_at_base(const Model& model, const Params& params, const Hand
   data.gradient_evaluations = static_cast<int>(2 * (m_theta + 6));
 }
 
+/// A cheap lower bound of the signed distance of object-frame points to a shape whose exact
+/// query costs (a hull: two passes over its planes; an ellipsoid: an iterative root): the
+/// distance to its axis-aligned box and to its bounding sphere. The other shapes' exact queries
+/// cost about as much as the bound.
+struct DistanceBound {
+  bool useful = false;
+  double radius_m = 0.0;  ///< bounding_radius_m of the shape (the same value)
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+
+  explicit DistanceBound(const Shape& shape) {
+    if (const auto* hull = std::get_if<ConvexHull>(&shape); hull && !hull->vertices_m.empty()) {
+      // bounding_radius_m's loop (the same r2, so the same radius), with the box.
+      double r2 = 0.0;
+      lo = hi = hull->vertices_m.front();
+      for (const Vec3& v : hull->vertices_m) {
+        r2 = std::max(r2, v.squaredNorm());
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+      }
+      radius_m = std::sqrt(r2);
+      useful = true;
+    } else if (const auto* el = std::get_if<Ellipsoid>(&shape)) {
+      radius_m = bounding_radius_m(shape);
+      hi = el->radii_m;
+      lo = -hi;
+      useful = true;
+    } else {
+      radius_m = bounding_radius_m(shape);
+    }
+  }
+  /// At most the signed distance of x (less a rounding slack of 1e-9 m); -inf when not useful.
+  double lower(const Vec3& x) const {
+    if (!useful) return -std::numeric_limits<double>::infinity();
+    const double box = (x - x.cwiseMax(lo).cwiseMin(hi)).norm();
+    return std::max(box, x.norm() - radius_m) - 1e-9;
+  }
+};
+
 /// The link-clearance task, above the contact and null-space terms: every clearance sphere whose
 /// gap to the object is below its margin (or closing in on it faster than an exponential approach
 /// at gamma_c) gets a row d(gap)/dq; the step is changed within the least norm so that each row
@@ -231,19 +269,56 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
   const auto m_theta = static_cast<int>(q.theta_rad.size());
   const int n = m_theta + 6;
   const double L = params.length_scale_m, dt = params.dt_s;
-  const double reach_m = bounding_radius_m(object.shape) + kZone_m + params.link_clearance_m;
+  const DistanceBound bound(object.shape);
+  const double reach_m = bound.radius_m + kZone_m + params.link_clearance_m;
   const Pose object_T_world = world_T_object.inverse();
   const Vec3& palm = q.world_T_palm.translation_m;
   const RobotModel& robot = model.robot;
-  int rows = 0;
+  const auto sphere_centre = [&](const ClearanceSphere& sphere) {
+    return Vec3(data.kin.world_T_link[static_cast<size_t>(sphere.link)] * sphere.centre_link_m);
+  };
+  const auto in_reach = [&](const ClearanceSphere& sphere, const Vec3& centre) {
+    return (centre - world_T_object.translation_m).norm() <= reach_m + sphere.radius_m;
+  };
+  // The exact query is skipped for a sphere whose gap bound leaves it above its zone and above
+  // the smallest gap so far (so clearance_min_gap_m stays exact). The smallest gap is seeded by
+  // the non-pad sphere of the smallest bound, whose query is kept for its turn in the loop.
+  std::size_t seed = data.clearance_spheres.size();
+  SurfacePoint seed_sp;
   data.clearance_min_gap_m = std::numeric_limits<double>::infinity();
-  for (const ClearanceSphere& sphere : data.clearance_spheres) {
-    const Vec3 centre = data.kin.world_T_link[static_cast<size_t>(sphere.link)] * sphere.centre_link_m;
-    if ((centre - world_T_object.translation_m).norm() > reach_m + sphere.radius_m) continue;
-    const SurfacePoint sp = nearest_surface_point(object.shape, object_T_world * centre);
+  if (bound.useful) {
+    double seed_lower = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < data.clearance_spheres.size(); ++i) {
+      const ClearanceSphere& sphere = data.clearance_spheres[i];
+      if (sphere.on_pad_link) continue;
+      const Vec3 centre = sphere_centre(sphere);
+      if (!in_reach(sphere, centre)) continue;
+      const double lower = bound.lower(object_T_world * centre) - sphere.radius_m;
+      if (lower < seed_lower) {
+        seed_lower = lower;
+        seed = i;
+      }
+    }
+    if (seed < data.clearance_spheres.size()) {
+      const ClearanceSphere& sphere = data.clearance_spheres[seed];
+      seed_sp = nearest_surface_point(object.shape, object_T_world * sphere_centre(sphere));
+      data.clearance_min_gap_m = seed_sp.signed_distance_m - sphere.radius_m;
+    }
+  }
+  int rows = 0;
+  for (std::size_t i = 0; i < data.clearance_spheres.size(); ++i) {
+    const ClearanceSphere& sphere = data.clearance_spheres[i];
+    const Vec3 centre = sphere_centre(sphere);
+    if (!in_reach(sphere, centre)) continue;
+    const double margin = sphere.on_pad_link ? -params.grip_search_depth_m : params.link_clearance_m;
+    const Vec3 x = object_T_world * centre;
+    if (i != seed && bound.useful) {
+      const double lower = bound.lower(x) - sphere.radius_m;
+      if (lower >= margin + kZone_m && (sphere.on_pad_link || lower >= data.clearance_min_gap_m)) continue;
+    }
+    const SurfacePoint sp = i == seed ? seed_sp : nearest_surface_point(object.shape, x);
     const double gap = sp.signed_distance_m - sphere.radius_m;
     if (!sphere.on_pad_link) data.clearance_min_gap_m = std::min(data.clearance_min_gap_m, gap);
-    const double margin = sphere.on_pad_link ? -params.grip_search_depth_m : params.link_clearance_m;
     if (gap >= margin + kZone_m) continue;
     const Vec3 normal = world_T_object.rotation * sp.normal;
     Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxPlannerColumns> row(n);
