@@ -309,10 +309,10 @@ SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
       max_plane = s;
       max_plane_k = k;
     }
-    if (keep && s > 0.0) {
+    if (keep) {  // written always, kept when s > 0: no branch on the sign of s
       kept_s[kept] = s;
       kept_k[kept] = static_cast<std::uint32_t>(k);
-      ++kept;
+      kept += s > 0.0 ? 1 : 0;
     }
   }
   if (max_plane <= 0.0) {  // inside: the nearest plane
