@@ -6,11 +6,37 @@
 namespace graspd::engine {
 namespace {
 
+/// Eigen evaluates a dynamic-size product coefficient by coefficient (a lazy product) when
+/// rows + cols + depth is under this (its EIGEN_GEMM_TO_COEFFBASED_THRESHOLD default), else by
+/// its blocked GEMM. The two sum in different orders.
+constexpr Eigen::Index kCoeffBasedProductBelow = 20;
+
 /// Eigenvalues (ascending) of the smaller Gram matrix of M: M^T M when cols <= rows, else M M^T.
 /// Sizes up to 3 use the closed form; larger ones the (preallocated) iterative solver.
 const Eigen::VectorXd& gram_eigenvalues(const Eigen::MatrixXd& M, Eigen::MatrixXd& gram,
                                         Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& solver,
                                         Eigen::VectorXd& values) {
+  if (const Eigen::Index c = M.cols(); c <= 3 && c <= M.rows() && 2 * c + M.rows() < kCoeffBasedProductBelow) {
+    // M^T M of at most 3 columns, which Eigen would compute as a lazy product: the same lazy
+    // product, for the lower triangle only (all that the closed forms read), into a fixed 3x3
+    // (the same sums in the same order, so the same values; 3 of 9 sums fewer, no copy).
+    Mat3 g;
+    g.topLeftCorner(c, c).triangularView<Eigen::Lower>() = M.transpose().lazyProduct(M);
+    if (c == 1) {
+      values[0] = g(0, 0);
+    } else if (c == 2) {
+      const double mean = 0.5 * (g(0, 0) + g(1, 1));
+      const double half_diff = 0.5 * (g(0, 0) - g(1, 1));
+      const double radius = std::sqrt(half_diff * half_diff + g(1, 0) * g(1, 0));
+      values[0] = mean - radius;
+      values[1] = mean + radius;
+    } else {
+      Eigen::SelfAdjointEigenSolver<Mat3> direct;
+      direct.computeDirect(g, Eigen::EigenvaluesOnly);  // reads the lower triangle
+      values = direct.eigenvalues();
+    }
+    return values;
+  }
   if (M.cols() <= M.rows()) gram.noalias() = M.transpose() * M;
   else gram.noalias() = M * M.transpose();
   const Eigen::Index r = gram.rows();
