@@ -17,6 +17,8 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kEventCapacity = 4096;
 // Physical sessions: how far the command may lead the measured state.
 constexpr double kPalmLead_m = 0.02, kPalmLead_rad = 0.2, kFingerLead_rad = 0.15;
+/// How fast the palm follows the held object's own motion relative to it (1/s).
+constexpr double kInHandFollowGain_per_s = 10.0;
 
 bool all_finite(const HandConfiguration& q) { return q.world_T_palm.all_finite() && q.theta_rad.allFinite(); }
 
@@ -71,7 +73,13 @@ struct PhysicsData {
   Eigen::VectorXd finger_torque_Nm;   ///< scratch: m_theta
   Eigen::VectorXd pad_axis;           ///< scratch: J^T n of one pad, m_theta
   Eigen::VectorXd q_servo;            ///< the servo's targets: q_target without the force-controlled directions
+  // The palm while the hand holds the object: the command when it took the object, plus the lift
+  // so far, plus the following of the object's own motion in the hand.
+  bool hand_reference_set = false;
+  Pose palm_at_hold;
+  Vec3 object_from_palm_at_hold_m = Vec3::Zero();  ///< estimate minus measured palm, world frame
   Vec3 lift_offset_m = Vec3::Zero();  ///< lift commanded so far
+  Vec3 follow_m = Vec3::Zero();
   Vec3 track_centre_m = Vec3::Zero();
   std::unique_ptr<SimulationDriver> sim_driver;  ///< the world as a driver (unless on a robot)
 };
@@ -165,6 +173,8 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   p.touching_since_s = -1.0;
   p.closing_distance_m = d.params.approach_clearance_m;
   p.lift_offset_m.setZero();
+  p.follow_m.setZero();
+  p.hand_reference_set = false;
   std::fill(p.was_touching.begin(), p.was_touching.end(), false);
   forward_kinematics(model.robot, model.world_T_robot_base, p.q_target, p.true_kin);  // a robot: q_target is measured
   p.measured_kin = p.true_kin;
@@ -624,13 +634,33 @@ void step_session(const Model& model, SessionData& d) {
       const Pose before = q.world_T_palm;
       phys->theta_before = q.theta_rad;
       d.last_step = plan_step(model, p, object, target, dc, q, d.planner);
-      // Closing: the planned palm step is taken. In the hand: the palm carries the object; it
-      // moves with the object's own motion and the lift (the compensation of Eqn 26), not to
-      // close contact distances, which the force-controlled fingers keep.
-      const Vec6 palm_step = in_hand ? Vec6(object_to_palm_twist(before.translation_m, target.translation_m) * dc)
-                                     : twist_between(before, q.world_T_palm);
-      d.hand.world_T_palm = displace(d.hand.world_T_palm, palm_step);
-      Vec6 lead = twist_between(q.world_T_palm, d.hand.world_T_palm);
+      if (!in_hand) {
+        // Closing: the planned palm step is taken.
+        d.hand.world_T_palm = displace(d.hand.world_T_palm, twist_between(before, q.world_T_palm));
+      } else {
+        // In the hand the palm does not close contact distances (the force-controlled fingers keep
+        // them) and does not integrate the estimate's tick-to-tick changes (vision noise would make
+        // it a random walk of about 0.25 mm per tick): it holds the pose at which it took the object,
+        // lifts it, and follows the object's own motion relative to the palm (a drag, a slip) at
+        // kInHandFollowGain: the displacement of the estimate from where it sat in the hand.
+        if (!phys->hand_reference_set) {
+          phys->hand_reference_set = true;
+          phys->palm_at_hold = d.hand.world_T_palm;
+          phys->object_from_palm_at_hold_m = target.translation_m - before.translation_m;
+          phys->follow_m.setZero();
+          phys->lift_offset_m.setZero();
+        }
+        if (d.phase == GraspPhase::Lifting)
+          phys->lift_offset_m.z() =
+              d.setup.lift_height_m * minimum_jerk(std::min(1.0, (d.t_s + p.dt_s - d.lift_start_s) / d.setup.lift_duration_s));
+        else if (d.phase == GraspPhase::Carrying && d.setup.lift_height_m > 0)
+          phys->lift_offset_m.z() = d.setup.lift_height_m;
+        const Vec3 drift_m = target.translation_m - before.translation_m - phys->object_from_palm_at_hold_m;
+        phys->follow_m += kInHandFollowGain_per_s * p.dt_s * drift_m;
+        d.hand.world_T_palm.rotation = phys->palm_at_hold.rotation;
+        d.hand.world_T_palm.translation_m = phys->palm_at_hold.translation_m + phys->lift_offset_m + phys->follow_m;
+      }
+      Vec6 lead = twist_between(before, d.hand.world_T_palm);
       const double lead_m = lead.head<3>().norm(), lead_rad = lead.tail<3>().norm();
       if (lead_m > kPalmLead_m) lead.head<3>() *= kPalmLead_m / lead_m;
       if (lead_rad > kPalmLead_rad) lead.tail<3>() *= kPalmLead_rad / lead_rad;

@@ -122,5 +122,30 @@ TEST(PhysicsSession, SameSeedSameRecording) {
   EXPECT_EQ(csv[0], csv[1]);
 }
 
+// In the hand the palm holds its pose, lifts and follows the object's own motion relative to it;
+// it does not integrate the estimate's tick-to-tick noise. `track` drags the held sphere with the
+// spring: every pad stays in touch after the hold and the object is carried along its circle.
+TEST(PhysicsSession, TrackKeepsTheGraspWhileTheSpringDragsTheObject) {
+  auto model = load_model(test::default_config());
+  const SessionSetup setup = make_setup(*model, "track", model->defaults, model->object_index("sphere"), 1, 6.0, true);
+  auto d = make_session(*model, setup);
+  run_to_end(*model, *d);
+  const GraspReport g = grasp_report(*d);
+  ASSERT_GE(g.held_at_s, 0.0);
+  EXPECT_TRUE(g.success) << g.criteria.dump();
+  EXPECT_GT(g.all_touching_share, 0.95);
+  const Recording& rec = d->recording;
+  const int t = rec.column("t"), x = rec.column("obj_x"), y = rec.column("obj_y");
+  Vec3 at_hold = Vec3::Zero();
+  double moved_m = 0;
+  for (std::size_t r = 0; r < rec.size(); ++r) {
+    if (rec.at(r, t) < g.held_at_s) continue;
+    const Vec3 p(rec.at(r, x), rec.at(r, y), 0.0);
+    if (at_hold.isZero()) at_hold = p;
+    moved_m = std::max(moved_m, (p - at_hold).norm());
+  }
+  EXPECT_GT(moved_m, 0.02) << "the spring carried the held object along its circle";
+}
+
 }  // namespace
 }  // namespace graspd::engine
