@@ -288,9 +288,9 @@
   <joint name="left_rot" type="revolute">
     <parent link="palm"/>
     <child link="left_base"/>
-    <origin xyz="0.08 0.03 0" rpy="0 0 0"/>
+    <origin xyz="0.02 0.034641 0" rpy="0 0 2.094395"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.3" upper="1.9" effort="1" velocity="10"/>
+    <limit lower="-0.6" upper="0.6" effort="1" velocity="10"/>
     <dynamics damping="0.005" friction="0"/>
   </joint>
   <!-- left finger base: rotates about the palm normal -->
@@ -372,9 +372,9 @@
   <joint name="right_rot" type="revolute">
     <parent link="palm"/>
     <child link="right_base"/>
-    <origin xyz="0.08 -0.03 0" rpy="0 0 0"/>
+    <origin xyz="0.02 -0.034641 0" rpy="0 0 -2.094395"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.9" upper="0.3" effort="1" velocity="10"/>
+    <limit lower="-0.6" upper="0.6" effort="1" velocity="10"/>
     <dynamics damping="0.005" friction="0"/>
   </joint>
   <!-- right finger base: rotates about the palm normal -->

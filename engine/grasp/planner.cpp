@@ -399,7 +399,7 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   data.contact_step *= -params.gamma_c_per_s;
 
   // Null-space term: -gamma_g (I - G^+ G) grad.
-  if (params.gamma_g > 0.0) {
+  if (params.gamma_g > 0.0 && data.null_space) {
     // The probes start from the FK and contacts at q that evaluate_configuration just computed
     // (the same function of the same inputs: copies instead of a second computation).
     data.kin_at_q = data.kin;

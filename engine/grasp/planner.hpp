@@ -64,6 +64,9 @@ struct PlannerData {
   // Link clearance: a task above the contact and null-space terms, for a hand whose links are
   // solid (physical sessions); the paper's free-floating hand passes through the object.
   bool link_clearance = false;
+  /// The null-space term (grasp quality) runs; a physical hand holding an object turns it off,
+  /// since every finger motion it makes then rolls or slides the object in the hand.
+  bool null_space = true;
   std::vector<ClearanceSphere> clearance_spheres;
   ClearanceMatrix clearance_J;        ///< rows: d(gap)/dq of the active spheres (dimensionless q)
   ClearanceVector clearance_rhs;      ///< the gap change each active row asks for this step

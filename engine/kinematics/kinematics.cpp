@@ -69,7 +69,11 @@ Vec3 pad_normal_world(const Model& model, const KinematicsData& data, int pad) {
 
 void pad_jacobian(const Model& model, const KinematicsData& data, int pad, Eigen::Ref<Eigen::MatrixXd> jacobian,
                   int row) {
-  const Vec3 x = pad_point_world(model, data, pad);
+  pad_jacobian_at(model, data, pad, pad_point_world(model, data, pad), jacobian, row);
+}
+
+void pad_jacobian_at(const Model& model, const KinematicsData& data, int pad, const Vec3& x,
+                     Eigen::Ref<Eigen::MatrixXd> jacobian, int row) {
   jacobian.middleRows<3>(row).setZero();
   for (const auto& [joint_index, column] : model.hand.pads[pad].chain) {
     const JointModel& joint = model.robot.joints[joint_index];

@@ -40,6 +40,10 @@ Vec3 pad_normal_world(const Model& model, const KinematicsData& data, int pad);
 /// (which must have m_theta columns; other entries of those rows are set to zero).
 void pad_jacobian(const Model& model, const KinematicsData& data, int pad, Eigen::Ref<Eigen::MatrixXd> jacobian,
                   int row);
+/// The same for a point `point_world_m` fixed to the pad's link (e.g. where its tactile sensor
+/// feels the contact) instead of the pad's own point.
+void pad_jacobian_at(const Model& model, const KinematicsData& data, int pad, const Vec3& point_world_m,
+                     Eigen::Ref<Eigen::MatrixXd> jacobian, int row);
 
 /// Geometric Jacobian (6 x arm dofs) of the palm: rows (v of the palm origin, w), base frame,
 /// after `forward_kinematics`.

@@ -609,9 +609,13 @@ void step_session(const Model& model, SessionData& d) {
       // of the command stage; one that does not yet touch goes on closing slowly.
       if (d.phase == GraspPhase::Approach) phys->closing_distance_m = p.approach_clearance_m;
       else phys->closing_distance_m = std::max(phys->closing_distance_m - p.grip_closing_speed_m_s * p.dt_s, -p.grip_search_depth_m);
+      const bool in_hand_phase = d.phase >= GraspPhase::Held;
       for (int k = 0; k < m_c; ++k) {
         const bool touching = d.tactile[static_cast<size_t>(k)].touching;
-        d.planner.distance_target_m[k] = touching ? 0.0 : phys->closing_distance_m;
+        // Once the hand holds the object a touching pad keeps its distance (the force loop
+        // presses it): driving it on to the pad's own point would roll the finger on the object.
+        const double hold_m = d.planner.contacts.distance_m[k];
+        d.planner.distance_target_m[k] = !touching ? phys->closing_distance_m : (in_hand_phase ? hold_m : 0.0);
       }
     }
     // The state this tick reports is the one the planner evaluated, before its step.
@@ -633,6 +637,7 @@ void step_session(const Model& model, SessionData& d) {
       for (int i = 0; i < m_theta; ++i) q.theta_rad[i] = d.joint_position_measured_rad[model.hand.finger_dofs[i]];
       const Pose before = q.world_T_palm;
       phys->theta_before = q.theta_rad;
+      d.planner.null_space = !in_hand;
       d.last_step = plan_step(model, p, object, target, dc, q, d.planner);
       if (!in_hand) {
         // Closing: the planned palm step is taken.
@@ -656,7 +661,7 @@ void step_session(const Model& model, SessionData& d) {
         else if (d.phase == GraspPhase::Carrying && d.setup.lift_height_m > 0)
           phys->lift_offset_m.z() = d.setup.lift_height_m;
         const Vec3 drift_m = target.translation_m - before.translation_m - phys->object_from_palm_at_hold_m;
-        phys->follow_m += kInHandFollowGain_per_s * p.dt_s * drift_m;
+        phys->follow_m += kInHandFollowGain_per_s * p.dt_s * (drift_m - phys->follow_m);
         d.hand.world_T_palm.rotation = phys->palm_at_hold.rotation;
         d.hand.world_T_palm.translation_m = phys->palm_at_hold.translation_m + phys->lift_offset_m + phys->follow_m;
       }
@@ -706,7 +711,9 @@ void step_session(const Model& model, SessionData& d) {
         else
           f = std::max(0.0, f - rate_N);
         if (!pressing && f <= 0.0) continue;
-        pad_jacobian(model, phys->measured_kin, k, phys->pad_jacobian, 0);
+        // At the contact the pad's tactile sensor feels (it may lie off the pad's own point).
+        if (r.touching) pad_jacobian_at(model, phys->measured_kin, k, r.point_world_m, phys->pad_jacobian, 0);
+        else pad_jacobian(model, phys->measured_kin, k, phys->pad_jacobian, 0);
         phys->pad_axis.noalias() = phys->pad_jacobian.transpose() * pad_normal_world(model, phys->measured_kin, k);
         phys->finger_torque_Nm += phys->pad_axis * f;
         const double axis_sq = phys->pad_axis.squaredNorm();

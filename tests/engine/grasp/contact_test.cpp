@@ -26,7 +26,7 @@ Scene curled_scene(std::mt19937& rng) {
   for (int i = 0; i < m.finger_dof_count(); ++i) {
     const JointModel& j = m.robot.joints[m.robot.dof_joints[m.hand.finger_dofs[i]]];
     const double home = m.hand.home_finger_rad[i];
-    s.q.theta_rad[i] = std::clamp(home + std::uniform_real_distribution<double>(-0.3, 0.6)(rng), j.lower_rad, j.upper_rad);
+    s.q.theta_rad[i] = std::clamp(home + std::uniform_real_distribution<double>(-0.3, 1.2)(rng), j.lower_rad, j.upper_rad);
   }
   s.q.world_T_palm.rotation = rotation_from_rpy(M_PI + 0.2, 0.1, -0.3);
   s.q.world_T_palm.translation_m = {0.45, 0.05, 0.95};

@@ -16,16 +16,21 @@ HandConfiguration start_near(const Model& m, const Pose& world_T_object) {
   return q;
 }
 
-// From a start near the object the contact distances close (eps_contact -> 0) and the null-space
-// term lowers eps_grasp, for every object shape.
+// From a start near the object the contact distances close (eps_contact -> 0), and the null-space
+// term ends with a lower eps_grasp than the contact term alone (gamma_g = 0), for every object shape.
 TEST(Planner, ConvergesFromNearTheObject) {
   auto m = load_model(test::default_config());
   PlannerData data;
   resize_planner(*m, data);
   Pose object_pose;
   object_pose.translation_m = {0.5, 0.0, 0.8};
+  Params contact_only = m->defaults;
+  contact_only.gamma_g = 0.0;
   for (const ObjectModel& object : test::every_shape()) {
     HandConfiguration q = start_near(*m, object_pose);
+    for (int i = 0; i < 3000; ++i) plan_step(*m, contact_only, object, object_pose, Vec6::Zero(), q, data);
+    const double grasp_contact_only = data.evaluation.grasp;
+    q = start_near(*m, object_pose);
     plan_step(*m, m->defaults, object, object_pose, Vec6::Zero(), q, data);
     const Evaluation first = data.evaluation;
     double grasp_at_1s = 0;
@@ -34,7 +39,7 @@ TEST(Planner, ConvergesFromNearTheObject) {
       if (i == 999) grasp_at_1s = data.evaluation.grasp;
     }
     EXPECT_LT(data.evaluation.contact, 1e-6) << object.name << " first " << first.contact;
-    EXPECT_LT(data.evaluation.grasp, first.grasp) << object.name;
+    EXPECT_LT(data.evaluation.grasp, grasp_contact_only) << object.name;
     // No rise after the first second beyond a chatter of 2% (a hull's normals jump at its edges,
     // so its eps_grasp is not smooth).
     EXPECT_LE(data.evaluation.grasp, grasp_at_1s * 1.02 + 1e-9) << object.name;
@@ -143,7 +148,7 @@ TEST(Planner, LinkClearanceKeepsTheLinksOutOfTheObject) {
   Pose object_pose;
   object_pose.translation_m = {0.5, 0.0, 0.8};
   ObjectModel object = test::every_shape()[0];
-  object.shape = Box{Vec3(0.03, 0.03, 0.035)};
+  object.shape = Box{Vec3(0.045, 0.045, 0.04)};
   double gap_without = 0, gap_with = 0, contact_with = 0, contact_first = 0;
   int rows_seen = 0;
   for (const bool clearance : {false, true}) {

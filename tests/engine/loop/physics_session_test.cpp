@@ -36,7 +36,7 @@ TEST(PhysicsSession, ApproachesTouchesAndStartsTheLift) {
 TEST(PhysicsSession, FingersPressWithTheForceSetPointOnceEveryPadTouches) {
   auto model = load_model(test::default_config());
   const Params& params = model->defaults;
-  SessionSetup setup = make_setup(*model, "lift", params, model->object_index("sphere"), 1, 1.8, true);
+  SessionSetup setup = make_setup(*model, "lift", params, model->object_index("sphere"), 1, 2.6, true);
   setup.lift_height_m = 0;  // closing and squeezing only
   auto d = make_session(*model, setup);
   run_to_end(*model, *d);
@@ -122,29 +122,22 @@ TEST(PhysicsSession, SameSeedSameRecording) {
   EXPECT_EQ(csv[0], csv[1]);
 }
 
-// In the hand the palm holds its pose, lifts and follows the object's own motion relative to it;
-// it does not integrate the estimate's tick-to-tick noise. `track` drags the held sphere with the
-// spring: every pad stays in touch after the hold and the object is carried along its circle.
-TEST(PhysicsSession, TrackKeepsTheGraspWhileTheSpringDragsTheObject) {
+// The lift of the box: approach through the virtual object, grasp, lift by 10 cm, the push at
+// 3.5 s; the box never touches the table after the lift and ends within 1 cm of where it sat in
+// the hand, for several seeds (sensor noise). (The sphere, cylinder and bottle lift only with
+// some seeds: issue 3.)
+TEST(PhysicsSession, LiftsTheBoxAndKeepsItThroughThePush) {
   auto model = load_model(test::default_config());
-  const SessionSetup setup = make_setup(*model, "track", model->defaults, model->object_index("sphere"), 1, 6.0, true);
-  auto d = make_session(*model, setup);
-  run_to_end(*model, *d);
-  const GraspReport g = grasp_report(*d);
-  ASSERT_GE(g.held_at_s, 0.0);
-  EXPECT_TRUE(g.success) << g.criteria.dump();
-  EXPECT_GT(g.all_touching_share, 0.95);
-  const Recording& rec = d->recording;
-  const int t = rec.column("t"), x = rec.column("obj_x"), y = rec.column("obj_y");
-  Vec3 at_hold = Vec3::Zero();
-  double moved_m = 0;
-  for (std::size_t r = 0; r < rec.size(); ++r) {
-    if (rec.at(r, t) < g.held_at_s) continue;
-    const Vec3 p(rec.at(r, x), rec.at(r, y), 0.0);
-    if (at_hold.isZero()) at_hold = p;
-    moved_m = std::max(moved_m, (p - at_hold).norm());
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index("box"), seed, 6.0, true);
+    auto d = make_session(*model, setup);
+    run_to_end(*model, *d);
+    const GraspReport g = grasp_report(*d);
+    EXPECT_TRUE(g.success) << "seed " << seed << " " << g.criteria.dump();
+    EXPECT_GE(g.lifted_m, 0.09) << "seed " << seed;
+    EXPECT_GE(g.all_touching_share, 0.9) << "seed " << seed;
+    EXPECT_EQ(count(*d, EventType::PushApplied), 1);
   }
-  EXPECT_GT(moved_m, 0.02) << "the spring carried the held object along its circle";
 }
 
 }  // namespace

@@ -32,8 +32,10 @@ void expect_fig12_converges(const Model& model, const std::string& object) {
   EXPECT_LE(r.report.initial_convergence_s, 1.5) << object;
   ASSERT_EQ(r.report.recoveries.size(), 2u) << object;
   for (const auto& rec : r.report.recoveries) {
-    // Both values spike after the event ...
-    EXPECT_GT(rec.eps_contact_peak, 100 * std::max(rec.eps_contact_before, 1e-9)) << object << " " << event_name(rec.event.type);
+    // Both values spike after the jump; the 5 mm shift of the estimate moves eps_grasp, and
+    // eps_contact unless it is tangential to every contact face (the box held on its +-y faces) ...
+    if (rec.event.type == EventType::ObjectJump || object != "box")
+      EXPECT_GT(rec.eps_contact_peak, 100 * std::max(rec.eps_contact_before, 1e-9)) << object << " " << event_name(rec.event.type);
     const double grasp_swing = std::max(rec.eps_grasp_peak - rec.eps_grasp_before, rec.eps_grasp_before - rec.eps_grasp_low);
     if (rec.event.type == EventType::ObjectJump)
       EXPECT_GT(rec.eps_grasp_peak, rec.eps_grasp_before * 1.01) << object << ": eps_grasp must rise after the jump";
