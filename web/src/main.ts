@@ -511,6 +511,13 @@ const automation = {
     return points.map((p) => Array.from(ctx.getImageData(Math.round((p.x - rect.left) * sx), Math.round((p.y - rect.top) * sy), 1, 1).data));
   },
   overlays: (name: string, on: boolean) => view.setOverlay(name as any, on),
+  /// Puts the camera at `position` looking at `target` (world frame, metres), e.g. for close-ups.
+  setCamera(position: [number, number, number], target: [number, number, number]) {
+    view.camera.position.set(...position);
+    view.controls.target.set(...target);
+    view.controls.update();
+    view.render();
+  },
 };
 (window as any).graspd = automation;
 
