@@ -17,6 +17,8 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kEventCapacity = 4096;
 // Physical sessions: how far the command may lead the measured state.
 constexpr double kPalmLead_m = 0.02, kPalmLead_rad = 0.2, kFingerLead_rad = 0.15;
+/// A pad letting go for at most this long does not restart the count of the hold (s).
+constexpr double kTouchDebounce_s = 0.03;
 /// How fast the palm follows the held object's own motion relative to it (1/s).
 constexpr double kInHandFollowGain_per_s = 10.0;
 
@@ -68,6 +70,7 @@ struct PhysicsData {
   Pose prior_world_T_object;    ///< what is believed before the first camera frame
   std::vector<bool> was_touching;
   double touching_since_s = -1.0;
+  double released_since_s = -1.0;     ///< when a pad last let go while all were counted as touching
   double closing_distance_m = 0.0;    ///< contact distance the closing fingers aim at; falls at grip.closing_speed_m_s
   Eigen::MatrixXd pad_jacobian;       ///< scratch: 3 x m_theta, one pad, measured joints
   Eigen::VectorXd finger_torque_Nm;   ///< scratch: m_theta
@@ -76,6 +79,7 @@ struct PhysicsData {
   // The palm while the hand holds the object: the command when it took the object, plus the lift
   // so far, plus the following of the object's own motion in the hand.
   bool hand_reference_set = false;
+  bool squeezing = false;  ///< every pad has touched since the approach: squeeze at the set point
   Pose palm_at_hold;
   Vec3 object_from_palm_at_hold_m = Vec3::Zero();  ///< estimate minus measured palm, world frame
   Vec3 lift_offset_m = Vec3::Zero();  ///< lift commanded so far
@@ -171,10 +175,12 @@ void apply_physics_setup(const Model& model, SessionData& d) {
   p.estimate = ObjectEstimate{};
   p.prior_world_T_object = s.world_T_object;
   p.touching_since_s = -1.0;
+  p.released_since_s = -1.0;
   p.closing_distance_m = d.params.approach_clearance_m;
   p.lift_offset_m.setZero();
   p.follow_m.setZero();
   p.hand_reference_set = false;
+  p.squeezing = false;
   std::fill(p.was_touching.begin(), p.was_touching.end(), false);
   forward_kinematics(model.robot, model.world_T_robot_base, p.q_target, p.true_kin);  // a robot: q_target is measured
   p.measured_kin = p.true_kin;
@@ -315,10 +321,14 @@ void update_phase(SessionData& d, int touching, int pads) {
     d.phase = phase;
     d.phase_since_s = d.t_s;
   };
+  // Every pad touching, counted from when they all first did; a pad that lets go for less than
+  // kTouchDebounce_s (a flicker of the squeeze) does not restart the count.
   if (touching == pads) {
     if (p.touching_since_s < 0) p.touching_since_s = d.t_s;
-  } else {
-    p.touching_since_s = -1.0;
+    p.released_since_s = -1.0;
+  } else if (p.touching_since_s >= 0) {
+    if (p.released_since_s < 0) p.released_since_s = d.t_s;
+    if (d.t_s - p.released_since_s > kTouchDebounce_s) p.touching_since_s = -1.0;
   }
   switch (d.phase) {
     case GraspPhase::Approach:
@@ -699,6 +709,11 @@ void step_session(const Model& model, SessionData& d) {
         all_touching = true;
         for (const TactileReading& r : d.tactile) all_touching = all_touching && r.touching;
       }
+      // Once every pad has touched, the fingers squeeze at the set point for good: dropping back to
+      // the light contact force whenever one pad flickers off let the others lose the object.
+      if (d.phase == GraspPhase::Approach) phys->squeezing = false;
+      phys->squeezing = phys->squeezing || all_touching;
+      all_touching = phys->squeezing;
       const double set_point_N = all_touching ? p.grip_force_N : std::min(p.grip_force_N, p.grip_contact_force_N);
       for (int k = 0; k < m_c; ++k) {
         const TactileReading& r = d.tactile[static_cast<size_t>(k)];
