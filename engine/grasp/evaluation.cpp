@@ -11,6 +11,25 @@ namespace {
 /// its blocked GEMM. The two sum in different orders.
 constexpr Eigen::Index kCoeffBasedProductBelow = 20;
 
+/// Eigenvalues (ascending) of an n x n Gram matrix, n <= 3, in closed form; reads only its lower
+/// triangle.
+template <class Gram>
+void closed_form_eigenvalues(const Gram& g, Eigen::Index n, Eigen::VectorXd& values) {
+  if (n == 1) {
+    values[0] = g(0, 0);
+  } else if (n == 2) {
+    const double mean = 0.5 * (g(0, 0) + g(1, 1));
+    const double half_diff = 0.5 * (g(0, 0) - g(1, 1));
+    const double radius = std::sqrt(half_diff * half_diff + g(1, 0) * g(1, 0));
+    values[0] = mean - radius;
+    values[1] = mean + radius;
+  } else {
+    Eigen::SelfAdjointEigenSolver<Mat3> direct;
+    direct.computeDirect(Mat3(g.template topLeftCorner<3, 3>()), Eigen::EigenvaluesOnly);  // reads the lower triangle
+    values = direct.eigenvalues();
+  }
+}
+
 /// Eigenvalues (ascending) of the smaller Gram matrix of M: M^T M when cols <= rows, else M M^T.
 /// Sizes up to 3 use the closed form; larger ones the (preallocated) iterative solver.
 const Eigen::VectorXd& gram_eigenvalues(const Eigen::MatrixXd& M, Eigen::MatrixXd& gram,
@@ -22,39 +41,17 @@ const Eigen::VectorXd& gram_eigenvalues(const Eigen::MatrixXd& M, Eigen::MatrixX
     // (the same sums in the same order, so the same values; 3 of 9 sums fewer, no copy).
     Mat3 g;
     g.topLeftCorner(c, c).triangularView<Eigen::Lower>() = M.transpose().lazyProduct(M);
-    if (c == 1) {
-      values[0] = g(0, 0);
-    } else if (c == 2) {
-      const double mean = 0.5 * (g(0, 0) + g(1, 1));
-      const double half_diff = 0.5 * (g(0, 0) - g(1, 1));
-      const double radius = std::sqrt(half_diff * half_diff + g(1, 0) * g(1, 0));
-      values[0] = mean - radius;
-      values[1] = mean + radius;
-    } else {
-      Eigen::SelfAdjointEigenSolver<Mat3> direct;
-      direct.computeDirect(g, Eigen::EigenvaluesOnly);  // reads the lower triangle
-      values = direct.eigenvalues();
-    }
+    closed_form_eigenvalues(g, c, values);
     return values;
   }
   if (M.cols() <= M.rows()) gram.noalias() = M.transpose() * M;
   else gram.noalias() = M * M.transpose();
   const Eigen::Index r = gram.rows();
-  if (r == 1) {
-    values[0] = gram(0, 0);
-  } else if (r == 2) {
-    const double mean = 0.5 * (gram(0, 0) + gram(1, 1));
-    const double half_diff = 0.5 * (gram(0, 0) - gram(1, 1));
-    const double radius = std::sqrt(half_diff * half_diff + gram(0, 1) * gram(0, 1));
-    values[0] = mean - radius;
-    values[1] = mean + radius;
-  } else if (r == 3) {
-    Eigen::SelfAdjointEigenSolver<Mat3> direct;
-    direct.computeDirect(Mat3(gram), Eigen::EigenvaluesOnly);
-    values = direct.eigenvalues();
+  if (r <= 3) {
+    closed_form_eigenvalues(gram, r, values);
   } else if (r == 6) {
-    // Six contacts (the default hand): the same algorithm on a fixed-size matrix, which Eigen
-    // unrolls (no dynamic-size loops).
+    // Six contacts: the same algorithm on a fixed-size matrix, which Eigen unrolls (no
+    // dynamic-size loops).
     Eigen::SelfAdjointEigenSolver<Mat6> fixed;
     fixed.compute(Mat6(gram), Eigen::EigenvaluesOnly);
     values = fixed.eigenvalues();
