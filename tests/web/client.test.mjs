@@ -34,28 +34,35 @@ const serverSnapshot = async () => (await getJson(`${server.api}/sessions/${sess
 
 test('the page opens a physical session by default, names it in the URL, and connects without console errors', async () => {
   const first = await openPage(browser, `${server.url}/`, { width: 1000, height: 650 });
-  const { page, problems } = first;
-  await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
-  const id = await g(page, () => window.graspd.sessionId);
-  assert.match(id, /^s[0-9]+$/);
-  assert.equal(new URL(page.url()).searchParams.get('session'), id);
-  const detail = (await getJson(`${server.api}/sessions/${id}`)).json;
-  assert.equal(detail.physics, 'ode', 'the browser default is the physical world');
-  assert.equal(detail.scenario, 'lift');
-  assert.equal(await page.textContent('#conn'), 'connected');
-  assert.equal(await page.textContent('#session'), id);
-  await sleep(1500);
-  await screenshot(page, 'physical');
-  // Esc is the emergency stop of a physical session: FAULT, then recover.
-  await page.waitForFunction(() => window.graspd.lastTelemetry.safety?.state === 'ACTIVE', null, { timeout: 60000 });
-  await page.keyboard.press('Escape');
-  await page.waitForFunction(() => window.graspd.lastTelemetry.safety.state === 'FAULT', null, { timeout: 60000 });
-  assert.match(await page.textContent('#safety'), /FAULT/);
-  await page.click('#btn-recover');
-  await page.waitForFunction(() => window.graspd.lastTelemetry.safety.state !== 'FAULT', null, { timeout: 60000 });
-  assert.deepEqual(problems, []);
-  await first.context.close();
-  await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
+  // A failure here must not leave this page rendering (software GL) under the next tests.
+  try {
+    const { page, problems } = first;
+    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
+    const id = await g(page, () => window.graspd.sessionId);
+    assert.match(id, /^s[0-9]+$/);
+    assert.equal(new URL(page.url()).searchParams.get('session'), id);
+    const detail = (await getJson(`${server.api}/sessions/${id}`)).json;
+    assert.equal(detail.physics, 'ode', 'the browser default is the physical world');
+    assert.equal(detail.scenario, 'lift');
+    assert.equal(await page.textContent('#conn'), 'connected');
+    assert.equal(await page.textContent('#session'), id);
+    await sleep(1500);
+    await screenshot(page, 'physical');
+    // Esc is the emergency stop of a physical session: FAULT, then recover.
+    await page.waitForFunction(() => window.graspd.lastTelemetry.safety?.state === 'ACTIVE', null, { timeout: 60000 });
+    await page.keyboard.press('Escape');
+    await page.waitForFunction(() => window.graspd.lastTelemetry.safety.state === 'FAULT', null, { timeout: 60000 });
+    // The header follows the telemetry at the frame rate (seconds per frame with software GL on a
+    // busy machine): wait for it to show the fault rather than read it once.
+    await page.waitForFunction(() => /FAULT/.test(document.getElementById('safety').textContent), null, { timeout: 60000 });
+    assert.match(await page.textContent('#safety'), /FAULT/);
+    await page.click('#btn-recover');
+    await page.waitForFunction(() => window.graspd.lastTelemetry.safety.state !== 'FAULT', null, { timeout: 60000 });
+    assert.deepEqual(problems, []);
+    await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
+  } finally {
+    await first.context.close();
+  }
 });
 
 // The other tests drive a kinematic session (?physics=none&scenario=hold: the hand holds the
