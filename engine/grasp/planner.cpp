@@ -331,7 +331,7 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
                    ? normal.dot(axis)
                    : normal.dot(axis.cross(centre - data.kin.joint_origin_world_m[static_cast<size_t>(j)]));
     }
-    for (int i = 0; i < 3; ++i) row[m_theta + i] = normal[i] * L;
+    row.segment<3>(m_theta) = normal * L;
     row.segment<3>(m_theta + 3) = (centre - palm).cross(normal);
     const double wanted = params.gamma_c_per_s * (margin - gap) * dt;
     if (gap >= margin && row.dot(data.step.transpose()) >= wanted) continue;  // not closing in too fast

@@ -591,6 +591,8 @@ void step_session(const Model& model, SessionData& d) {
   });
   double* row = d.row_scratch.data();
   timed(d, kStagePlan, [&] {
+    // A physical hand holding the object: held, lifting or carrying.
+    const bool in_hand = phys && d.phase >= GraspPhase::Held;
     const bool was_approaching = d.virtual_object.active;
     const Pose target = grasp_target_pose(d.world_T_object_belief, d.t_s, d.virtual_object);
     if (was_approaching && !d.virtual_object.active) log_event(d, EventType::ApproachMerged);
@@ -619,21 +621,18 @@ void step_session(const Model& model, SessionData& d) {
       // of the command stage; one that does not yet touch goes on closing slowly.
       if (d.phase == GraspPhase::Approach) phys->closing_distance_m = p.approach_clearance_m;
       else phys->closing_distance_m = std::max(phys->closing_distance_m - p.grip_closing_speed_m_s * p.dt_s, -p.grip_search_depth_m);
-      const bool in_hand_phase = d.phase >= GraspPhase::Held;
       for (int k = 0; k < m_c; ++k) {
         const bool touching = d.tactile[static_cast<size_t>(k)].touching;
         // Once the hand holds the object a touching pad keeps its distance (the force loop
         // presses it): driving it on to the pad's own point would roll the finger on the object.
         const double hold_m = d.planner.contacts.distance_m[k];
-        d.planner.distance_target_m[k] = !touching ? phys->closing_distance_m : (in_hand_phase ? hold_m : 0.0);
+        d.planner.distance_target_m[k] = !touching ? phys->closing_distance_m : (in_hand ? hold_m : 0.0);
       }
     }
     // The state this tick reports is the one the planner evaluated, before its step.
     const Vec3 palm = d.hand.world_T_palm.translation_m;
     for (int i = 0; i < m_theta; ++i) row[11 + m_c + i] = d.hand.theta_rad[i];
     for (int i = 0; i < 3; ++i) row[11 + m_c + m_theta + i] = palm[i];
-    const bool in_hand = phys && (d.phase == GraspPhase::Held || d.phase == GraspPhase::Lifting ||
-                                  d.phase == GraspPhase::Carrying);
     const bool from_measured = in_hand || (phys && d.phase == GraspPhase::Closing);
     if (!from_measured) {
       d.last_step = plan_step(model, p, object, target, dc, d.hand, d.planner);
