@@ -410,7 +410,7 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
     data.llt.solveInPlace(data.tmp_mc2);
     data.null_step = data.gradient;
     data.null_step.noalias() -= data.G.transpose() * data.tmp_mc2;
-    data.null_step *= -params.gamma_g;
+    data.null_step *= -params.gamma_g / (data.null_space_scaled ? std::max(1.0, data.evaluation.grasp) : 1.0);
   } else {
     data.null_step.setZero();
   }

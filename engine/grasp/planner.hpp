@@ -67,6 +67,12 @@ struct PlannerData {
   /// The null-space term (grasp quality) runs; a physical hand holding an object turns it off,
   /// since every finger motion it makes then rolls or slides the object in the hand.
   bool null_space = true;
+  /// The null-space term descends eps_grasp scaled by 1 / max(1, eps_grasp): the paper's term
+  /// where eps_grasp <= 1 and the gradient of log eps_grasp above. eps_grasp spans 1e-1 to 1e5
+  /// between a good and a degenerate grasp (parallel contact normals at the start of an approach),
+  /// and its raw gradient there drives the palm at its speed cap for a tenth of a second: 4 cm
+  /// sideways off a cylinder, measured. A physical hand sets it; the paper's free hand does not.
+  bool null_space_scaled = false;
   std::vector<ClearanceSphere> clearance_spheres;
   ClearanceMatrix clearance_J;        ///< rows: d(gap)/dq of the active spheres (dimensionless q)
   ClearanceVector clearance_rhs;      ///< the gap change each active row asks for this step

@@ -15,8 +15,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr std::size_t kEventCapacity = 4096;
-// Physical sessions: how far the command may lead the measured state.
+// Physical sessions: how far the command may lead the measured state. While closing the palm
+// lead is small: a palm blocked by the object (on a cylinder's top) with 2 cm of command ahead of
+// it pressed the arm servo's force into the object and tipped cylinders over (measured).
 constexpr double kPalmLead_m = 0.02, kPalmLead_rad = 0.2, kFingerLead_rad = 0.15;
+constexpr double kClosingPalmLead_m = 0.003;
 /// A pad letting go for at most this long does not restart the count of the hold (s).
 constexpr double kTouchDebounce_s = 0.03;
 /// How fast the palm follows the held object's own motion relative to it (1/s).
@@ -150,7 +153,8 @@ void apply_physics_setup(const Model& model, SessionData& d) {
     d.joint_position_measured_rad.setZero(model.robot.dof_count());
     d.joint_torque_Nm.setZero(model.robot.dof_count());
     d.grip_force_command_N.setZero(model.pad_count());
-    d.planner.link_clearance = true;  // solid links
+    d.planner.link_clearance = true;     // solid links
+    d.planner.null_space_scaled = true;  // a robot's steps: no dash from a degenerate start
     p.sim_driver = std::make_unique<SimulationDriver>(model, *p.world, p.state, p.rng, d.params);
     const DriverInfo info = driver_info_for(model, s.params.dt_s);
     if (p.sim_driver->init(info, "{}") != DriverResult::Ok) throw std::runtime_error(p.sim_driver->last_error());
@@ -676,7 +680,8 @@ void step_session(const Model& model, SessionData& d) {
       }
       Vec6 lead = twist_between(before, d.hand.world_T_palm);
       const double lead_m = lead.head<3>().norm(), lead_rad = lead.tail<3>().norm();
-      if (lead_m > kPalmLead_m) lead.head<3>() *= kPalmLead_m / lead_m;
+      const double lead_limit_m = in_hand ? kPalmLead_m : kClosingPalmLead_m;
+      if (lead_m > lead_limit_m) lead.head<3>() *= lead_limit_m / lead_m;
       if (lead_rad > kPalmLead_rad) lead.tail<3>() *= kPalmLead_rad / lead_rad;
       d.hand.world_T_palm = displace(before, lead);
       for (int i = 0; i < m_theta; ++i)

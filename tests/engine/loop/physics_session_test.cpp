@@ -142,20 +142,25 @@ TEST(PhysicsSession, LiftsTheBoxAndKeepsItThroughThePush) {
   }
 }
 
-// The sphere and the bottle mesh lift with most seeds, not yet with every one (issue 3): these
-// floors are the rates measured when the three-finger hand came in (sphere 6 of 12, bottle 9 of
-// 12), less one, so that a change which loses grasps fails here.
-TEST(PhysicsSession, LiftsTheSphereAndTheBottleWithMostSeeds) {
+// Every object of the issue lifts with nearly every seed: sphere, box, cylinder and the bottle
+// mesh, 12 seeds each. Measured when the closing palm lead and the scaled null-space term came in:
+// 12, 11, 10 and 12 of 12 (and 47, 47, 46, 45 of 48 seeds 1-48). The floors are those less one,
+// so that a change which loses grasps fails here.
+TEST(PhysicsSession, LiftsEachObjectWithNearlyEverySeed) {
   auto model = load_model(test::default_config());
-  for (const auto& [object, floor] : {std::pair{"sphere", 5}, std::pair{"bottle", 8}}) {
+  for (const auto& [object, floor] :
+       {std::pair{"sphere", 11}, std::pair{"box", 10}, std::pair{"cylinder", 9}, std::pair{"bottle", 11}}) {
     int succeeded = 0;
+    std::string failed;
     for (unsigned seed = 1; seed <= 12; ++seed) {
       const SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index(object), seed, 6.0, true);
       auto d = make_session(*model, setup);
       run_to_end(*model, *d);
-      succeeded += grasp_report(*d).success ? 1 : 0;
+      const GraspReport g = grasp_report(*d);
+      succeeded += g.success ? 1 : 0;
+      if (!g.success) failed += " " + std::to_string(seed) + ": " + g.criteria.dump();
     }
-    EXPECT_GE(succeeded, floor) << object;
+    EXPECT_GE(succeeded, floor) << object << " failed with seeds" << failed;
   }
 }
 
