@@ -91,19 +91,21 @@ PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, con
   return result;
 }
 
-CapacityResult find_capacity(const std::shared_ptr<const Model>& model, PacedRunOptions options, std::size_t limit,
-                             const std::function<void(const PacedRunResult&)>& progress) {
+CapacityResult search_capacity(std::size_t limit, std::size_t attempts,
+                               const std::function<PacedRunResult(std::size_t)>& run) {
   CapacityResult out;
-  auto trial = [&](std::size_t n) {
-    options.sessions = n;
-    out.trials.push_back(run_paced_sessions(model, options));
-    if (progress) progress(out.trials.back());
-    return out.trials.back().holds;
+  out.attempts = std::max<std::size_t>(attempts, 1);
+  auto holds = [&](std::size_t n) {
+    for (std::size_t a = 0; a < out.attempts; ++a) {
+      out.trials.push_back(run(n));
+      if (out.trials.back().holds) return true;
+    }
+    return false;
   };
   limit = std::max<std::size_t>(limit, 1);
   std::size_t good = 0, bad = limit + 1;
   for (std::size_t n = 1; n <= limit; n = std::min(limit, n * 2)) {
-    if (trial(n)) good = n;
+    if (holds(n)) good = n;
     else {
       bad = n;
       break;
@@ -112,11 +114,21 @@ CapacityResult find_capacity(const std::shared_ptr<const Model>& model, PacedRun
   }
   while (bad - good > 1 && good < limit) {
     const std::size_t mid = good + (bad - good) / 2;
-    if (trial(mid)) good = mid;
+    if (holds(mid)) good = mid;
     else bad = mid;
   }
   out.max_sessions = good;
   return out;
+}
+
+CapacityResult find_capacity(const std::shared_ptr<const Model>& model, PacedRunOptions options, std::size_t limit,
+                             std::size_t attempts, const std::function<void(const PacedRunResult&)>& progress) {
+  return search_capacity(limit, attempts, [&](std::size_t n) {
+    options.sessions = n;
+    PacedRunResult r = run_paced_sessions(model, options);
+    if (progress) progress(r);
+    return r;
+  });
 }
 
 json to_json(const PacedRunResult& r) {
@@ -143,6 +155,7 @@ json to_json(const CapacityResult& r) {
   json trials = json::array();
   for (const auto& t : r.trials) trials.push_back(to_json(t));
   return {{"max_sessions", r.max_sessions},
+          {"attempts_per_size", r.attempts},
           {"criterion", {{"max_missed_share", kHoldMaxMissedShare}, {"max_consecutive_missed", kHoldMaxMissedRun}}},
           {"trials", trials}};
 }
@@ -189,9 +202,10 @@ int bench_rt(const std::shared_ptr<const Model>& model, const BenchRtCommand& c)
               c.run.scenario.c_str(), cost * 1e6, kHoldMaxMissedShare * 100, static_cast<long long>(kHoldMaxMissedRun));
   json out;
   if (c.find_max) {
-    const CapacityResult cap = find_capacity(model, c.run, c.max_limit, print_run);
-    std::printf("bench-rt: this machine holds %zu paced %s session(s) (searched 1..%zu, %g s per trial)\n",
-                cap.max_sessions, c.run.scenario.c_str(), c.max_limit, c.run.duration_s);
+    const CapacityResult cap = find_capacity(model, c.run, c.max_limit, c.attempts, print_run);
+    std::printf("bench-rt: this machine holds %zu paced %s session(s) (searched 1..%zu, %g s per run, a size holds "
+                "when one of %zu run(s) does)\n",
+                cap.max_sessions, c.run.scenario.c_str(), c.max_limit, c.run.duration_s, cap.attempts);
     out = to_json(cap);
   } else {
     const PacedRunResult r = run_paced_sessions(model, c.run);

@@ -51,13 +51,21 @@ PacedRunResult run_paced_sessions(const std::shared_ptr<const engine::Model>& mo
 
 struct CapacityResult {
   std::size_t max_sessions = 0;  ///< the largest N that held (0: not even one)
-  std::vector<PacedRunResult> trials;
+  std::size_t attempts = 1;      ///< runs a size may take before it counts as failed
+  std::vector<PacedRunResult> trials;  ///< every run, in order (a size may appear up to `attempts` times)
 };
 
-/// The largest N in [1, limit] that holds: N doubles until a run fails, then bisects. Every
-/// trial runs options.duration_s; `progress` sees each trial as it ends.
+/// The largest N in [1, limit] that holds: N doubles until a size fails, then bisects. A size
+/// holds when one of up to `attempts` runs of it holds (a shared machine's stalls are not the
+/// loop's: a single stall of the host fails one run whatever N is). `run(n)` runs n sessions.
+CapacityResult search_capacity(std::size_t limit, std::size_t attempts,
+                               const std::function<PacedRunResult(std::size_t)>& run);
+
+/// search_capacity over run_paced_sessions; every run takes options.duration_s; `progress`
+/// sees each run as it ends.
 CapacityResult find_capacity(const std::shared_ptr<const engine::Model>& model, PacedRunOptions options,
-                             std::size_t limit, const std::function<void(const PacedRunResult&)>& progress = {});
+                             std::size_t limit, std::size_t attempts = 1,
+                             const std::function<void(const PacedRunResult&)>& progress = {});
 
 nlohmann::json to_json(const PacedRunResult& r);
 nlohmann::json to_json(const CapacityResult& r);
@@ -73,6 +81,7 @@ struct BenchRtCommand {
   PacedRunOptions run;
   bool find_max = false;
   std::size_t max_limit = 64;
+  std::size_t attempts = 1;  ///< --find-max: runs per size before it counts as failed
   std::string json_path;
 };
 int bench_rt(const std::shared_ptr<const engine::Model>& model, const BenchRtCommand& command);

@@ -240,6 +240,9 @@ int main(int argc, char** argv) {
                       "search the largest N with < 0.2% missed ticks and no run of more than 5 in every session");
   bench_cmd->add_option("--max", bench_o.max_limit, "largest N --find-max tries")->capture_default_str()
       ->check(CLI::Range(1, 256));
+  bench_cmd->add_option("--attempts", bench_o.attempts,
+                        "--find-max: runs of a size before it counts as failed (one stall of a shared host fails a run)")
+      ->capture_default_str()->check(CLI::Range(1, 10));
   bench_cmd->add_flag("--realtime", bench_o.run.realtime, "try SCHED_FIFO and mlockall for the loops");
   bench_cmd->add_option("--json", bench_o.json_path, "write the figures as JSON ('-': stdout)");
   bench_cmd->add_option("--config", bench_config, "scene configuration (default: assets/config/default.json)");

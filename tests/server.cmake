@@ -17,3 +17,8 @@ add_executable(loop_runner_test ${CMAKE_CURRENT_SOURCE_DIR}/server/runner_test.c
 target_link_libraries(loop_runner_test PRIVATE graspd_engine GTest::gtest_main)
 target_compile_definitions(loop_runner_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(loop_runner_test DISCOVERY_TIMEOUT 60)
+
+# The capacity search of bench-rt (server/bench_rt.*), with stand-in runs.
+add_executable(server_bench_rt_test ${CMAKE_CURRENT_SOURCE_DIR}/server/bench_rt_test.cpp)
+target_link_libraries(server_bench_rt_test PRIVATE graspd_server GTest::gtest_main)
+gtest_discover_tests(server_bench_rt_test DISCOVERY_TIMEOUT 60)
