@@ -46,6 +46,11 @@ PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, con
     ro.realtime = o.realtime;
     if (o.stagger) ro.phase_s = ro.period_s * static_cast<double>(i) / static_cast<double>(o.sessions);
     runners.push_back(std::make_unique<SessionRunner>(model, make_session(*model, setup, 64), ro));
+    if (o.paused) {
+      Command pause;
+      pause.type = CommandType::Pause;
+      runners.back()->post(pause);
+    }
   }
   std::vector<std::vector<double>> rows(runners.size());
   for (std::size_t i = 0; i < runners.size(); ++i) rows[i].resize(runners[i]->columns().size());
@@ -146,7 +151,7 @@ json to_json(const PacedRunResult& r) {
                         {"holds", f.holds}});
   return {{"sessions", r.options.sessions}, {"duration_s", r.options.duration_s},
           {"scenario", r.options.scenario},  {"physics", r.options.physics ? "ode" : "none"},
-          {"realtime", r.options.realtime},  {"wall_s", r.wall_s},
+          {"realtime", r.options.realtime},  {"paused", r.options.paused}, {"wall_s", r.wall_s},
           {"process_cpu_cores", r.process_cpu_cores}, {"holds", r.holds},
           {"per_session", sessions}};
 }
@@ -179,8 +184,8 @@ double measure_tick_cost_s(const Model& model, const std::string& scenario, bool
 namespace {
 
 void print_run(const PacedRunResult& r) {
-  std::printf("%zu session(s), %s%s, %.1f s: %s (process %.2f cores)\n", r.options.sessions, r.options.scenario.c_str(),
-              r.options.physics ? " (physics ode)" : "", r.wall_s, r.holds ? "holds" : "does NOT hold",
+  std::printf("%zu session(s), %s%s%s, %.1f s: %s (process %.2f cores)\n", r.options.sessions, r.options.scenario.c_str(),
+              r.options.physics ? " (physics ode)" : "", r.options.paused ? ", paused" : "", r.wall_s, r.holds ? "holds" : "does NOT hold",
               r.process_cpu_cores);
   std::printf("  %-3s %8s %8s %8s %6s %10s %10s %10s %6s %9s\n", "#", "ticks", "missed", "share%", "run", "late p50",
               "late p99", "late max", "cpu%", "tick us");

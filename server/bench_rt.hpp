@@ -26,6 +26,7 @@ struct PacedRunOptions {
   bool physics = true;
   bool realtime = false;  ///< SCHED_FIFO and mlockall for the loops (as serve --realtime)
   bool stagger = true;    ///< spread the sessions' deadlines over the period
+  bool paused = false;    ///< the sessions stay paused: the paced loops and their publication only (the host's floor)
 };
 
 struct PacedSessionFigures {

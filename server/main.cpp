@@ -243,6 +243,8 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--attempts", bench_o.attempts,
                         "--find-max: runs of a size before it counts as failed (one stall of a shared host fails a run)")
       ->capture_default_str()->check(CLI::Range(1, 10));
+  bench_cmd->add_flag("--paused", bench_o.run.paused,
+                      "keep the sessions paused: the paced loops and their snapshots only, what the host alone allows");
   bench_cmd->add_flag("--realtime", bench_o.run.realtime, "try SCHED_FIFO and mlockall for the loops");
   bench_cmd->add_option("--json", bench_o.json_path, "write the figures as JSON ('-': stdout)");
   bench_cmd->add_option("--config", bench_config, "scene configuration (default: assets/config/default.json)");
