@@ -22,8 +22,11 @@ constexpr double kPalmLead_m = 0.02, kPalmLead_rad = 0.2, kFingerLead_rad = 0.15
 constexpr double kClosingPalmLead_m = 0.003;
 /// A pad letting go for at most this long does not restart the count of the hold (s).
 constexpr double kTouchDebounce_s = 0.03;
-/// How fast the palm follows the held object's own motion relative to it (1/s).
-constexpr double kInHandFollowGain_per_s = 10.0;
+/// How fast the palm follows the held object's own motion relative to it (1/s), and the leak of
+/// that follow: a steady drift of the object in the hand is followed by 1 / (1 + leak) of it. With
+/// a leak of 1 the palm went half way, and a dragged object left the fingers (track); with none,
+/// the estimate's noise would integrate into a walk of the palm.
+constexpr double kInHandFollowGain_per_s = 10.0, kInHandFollowLeak = 0.2;
 
 bool all_finite(const HandConfiguration& q) { return q.world_T_palm.all_finite() && q.theta_rad.allFinite(); }
 
@@ -87,6 +90,7 @@ struct PhysicsData {
   Vec3 object_from_palm_at_hold_m = Vec3::Zero();  ///< estimate minus measured palm, world frame
   Vec3 lift_offset_m = Vec3::Zero();  ///< lift commanded so far
   Vec3 follow_m = Vec3::Zero();
+  Vec3 yield_m = Vec3::Zero();  ///< held before a lift: how far the palm command has yielded to the arm's deflection
   Vec3 track_centre_m = Vec3::Zero();
   std::unique_ptr<SimulationDriver> sim_driver;  ///< the world as a driver (unless on a robot)
 };
@@ -666,6 +670,7 @@ void step_session(const Model& model, SessionData& d) {
           phys->palm_at_hold = d.hand.world_T_palm;
           phys->object_from_palm_at_hold_m = target.translation_m - before.translation_m;
           phys->follow_m.setZero();
+          phys->yield_m.setZero();
           phys->lift_offset_m.setZero();
         }
         if (d.phase == GraspPhase::Lifting)
@@ -674,9 +679,16 @@ void step_session(const Model& model, SessionData& d) {
         else if (d.phase == GraspPhase::Carrying && d.setup.lift_height_m > 0)
           phys->lift_offset_m.z() = d.setup.lift_height_m;
         const Vec3 drift_m = target.translation_m - before.translation_m - phys->object_from_palm_at_hold_m;
-        phys->follow_m += kInHandFollowGain_per_s * p.dt_s * (drift_m - phys->follow_m);
+        phys->follow_m += kInHandFollowGain_per_s * p.dt_s * (drift_m - kInHandFollowLeak * phys->follow_m);
+        if (d.phase == GraspPhase::Held && p.grip_yield_gain_per_s > 0.0) {
+          // A compliant hold: the arm's tracking error (measured minus last commanded palm) is the
+          // push of whatever drags the object; the command goes along with it, in the table's plane.
+          Vec3 pushed_m = before.translation_m - d.hand.world_T_palm.translation_m;
+          pushed_m.z() = 0.0;
+          phys->yield_m += p.grip_yield_gain_per_s * p.dt_s * pushed_m;
+        }
         d.hand.world_T_palm.rotation = phys->palm_at_hold.rotation;
-        d.hand.world_T_palm.translation_m = phys->palm_at_hold.translation_m + phys->lift_offset_m + phys->follow_m;
+        d.hand.world_T_palm.translation_m = phys->palm_at_hold.translation_m + phys->lift_offset_m + phys->follow_m + phys->yield_m;
       }
       Vec6 lead = twist_between(before, d.hand.world_T_palm);
       const double lead_m = lead.head<3>().norm(), lead_rad = lead.tail<3>().norm();

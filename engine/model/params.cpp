@@ -92,6 +92,8 @@ const std::array kSpecs = {
     ParamSpec{"grip.ramp_s", &Params::grip_ramp_s, "s", 0.0, 5.0, "the commanded force ramps in over this time after a touch"},
     ParamSpec{"grip.force_max_factor", &Params::grip_force_max_factor, "1", 1.0, 10.0,
               "the commanded force stays below this times the set point"},
+    ParamSpec{"grip.yield_gain_per_s", &Params::grip_yield_gain_per_s, "1/s", 0.0, 2000.0,
+              "while the hand holds the object before a lift, the palm command moves towards where the arm has been pushed (measured minus commanded palm, horizontal) at this rate: a compliant hold that goes along with an object something else drags (track sets 400); 0 holds stiffly"},
     ParamSpec{"grip.closing_speed_m_s", &Params::grip_closing_speed_m_s, "m/s", 1e-4, 1.0,
               "how fast the closing fingers' contact-distance target falls"},
     ParamSpec{"grip.search_depth_m", &Params::grip_search_depth_m, "m", 0.0, 0.05,

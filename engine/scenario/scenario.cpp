@@ -26,6 +26,7 @@ const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 
 /// The palm's rotation rate cap of the physical grasping scenarios.
 constexpr double kPhysicalPalmRate_rad_s = 0.05;
+constexpr double kTrackYieldGain_per_s = 400.0;  ///< track's compliant hold (grip.yield_gain_per_s)
 
 }  // namespace
 
@@ -80,7 +81,9 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
     } else {
       s.track_radius_m = 0.05;
       s.track_speed_m_s = 0.1;
-      s.params.grip_force_N = std::min(s.params.grip_force_N, 1.0);
+      // The spring pulls with a few newtons (400/s^2 per kg over the few centimetres the object
+      // lags its target): the stiff arm would hold the object against it; the compliant hold goes along.
+      s.params.grip_yield_gain_per_s = std::max(s.params.grip_yield_gain_per_s, kTrackYieldGain_per_s);
     }
   } else if (name == "hold") {
     s.world_T_palm = palm_pose_for_grasp_centre(model, object_centre);

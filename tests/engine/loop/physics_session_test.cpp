@@ -1,6 +1,8 @@
 // Physical sessions: the ODE world, the sensors and the estimator in the loop.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "engine/kinematics/kinematics.hpp"
 #include "engine/loop/snapshot.hpp"
 #include "engine/scenario/scenario.hpp"
@@ -161,6 +163,31 @@ TEST(PhysicsSession, LiftsEachObjectWithNearlyEverySeed) {
       if (!g.success) failed += " " + std::to_string(seed) + ": " + g.criteria.dump();
     }
     EXPECT_GE(succeeded, floor) << object << " failed with seeds" << failed;
+  }
+}
+
+// track: the drag spring pulls the held object along its circle and the compliant hold
+// (grip.yield_gain_per_s) goes along: every pad keeps touching and the object really travels.
+// Measured, seeds 1-4: the object travels 0.58-0.61 m of the target's 0.64 m in the 6.4 s after
+// the hold; with a stiff hold (gain 0) the sphere travels 0.01-0.13 m. The box keeps every pad
+// touching with 2 of 8 seeds only, so it is not among these.
+TEST(PhysicsSession, TrackKeepsTheGraspWhileTheDragCarriesTheObject) {
+  auto model = load_model(test::default_config());
+  for (const char* object : {"sphere", "cylinder", "bottle"}) {
+    for (const unsigned seed : {1u, 2u}) {
+      const SessionSetup setup = make_setup(*model, "track", model->defaults, model->object_index(object), seed, 8.0, true);
+      auto d = make_session(*model, setup, 8000);
+      run_to_end(*model, *d);
+      const GraspReport g = grasp_report(*d);
+      EXPECT_TRUE(g.success) << object << " seed " << seed << " " << g.criteria.dump();
+      EXPECT_EQ(count(*d, EventType::DragStarted), 1);
+      const Recording& rec = d->recording;
+      const int x = rec.column("obj_x"), y = rec.column("obj_y");
+      double path_m = 0;
+      for (std::size_t r = 1650; r < rec.size(); r += 50)
+        path_m += std::hypot(rec.at(r, x) - rec.at(r - 50, x), rec.at(r, y) - rec.at(r - 50, y));
+      EXPECT_GE(path_m, 0.5) << object << " seed " << seed << ": the object went along with the drag";
+    }
   }
 }
 
