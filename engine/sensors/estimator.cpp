@@ -52,8 +52,8 @@ void init_tactile_scratch(const Model& model, TactileScratch& scratch) {
 }
 
 int estimator_tactile_update(const Model& model, const Params& params, const ObjectModel& object,
-                             const std::vector<TactileReading>& readings, const KinematicsData& pad_kinematics,
-                             ObjectEstimate& estimate, TactileScratch& scratch) {
+                             const std::vector<TactileReading>& readings, ObjectEstimate& estimate,
+                             TactileScratch& scratch) {
   assert(scratch.W.cols() == model.pad_count() && "init_tactile_scratch first");
   scratch.used = 0;
   scratch.correction.setZero();
@@ -70,7 +70,10 @@ int estimator_tactile_update(const Model& model, const Params& params, const Obj
   int used = 0;
   for (int k = 0; k < pads && used < columns; ++k) {
     if (!readings[k].touching) continue;
-    const Vec3 x_m = pad_point_world(model, pad_kinematics, k);
+    // Where the pad feels the contact, not the pad's own point: the two lie 5 mm apart on the
+    // default hand's fingertips, and driving the pad point onto the surface held the sphere's
+    // estimate 4 mm off the truth for the whole lift (measured).
+    const Vec3& x_m = readings[k].point_world_m;
     const SurfacePoint s = nearest_surface_point(object.shape, object_R_world * (x_m - centre_m));
     if (!std::isfinite(s.signed_distance_m) || std::abs(s.signed_distance_m) > scratch.gate_m) continue;
     const Vec3 o_m = world_T_object * s.point_m;

@@ -177,8 +177,7 @@ struct TouchScene {
   std::shared_ptr<Model> model;
   ObjectModel object;
   Pose truth;
-  KinematicsData pads;
-  std::vector<TactileReading> readings;
+  std::vector<TactileReading> readings;  ///< touching, at the pad points (the sensed contact locations)
 };
 
 TouchScene touch_scene(const std::vector<Vec3>& pad_points_object_m, const Shape& shape) {
@@ -187,13 +186,8 @@ TouchScene touch_scene(const std::vector<Vec3>& pad_points_object_m, const Shape
   s.object = test::make_object("touched", shape);
   s.truth.rotation = rotation_from_rpy(0.3, -0.5, 0.8);
   s.truth.translation_m = {0.1, -0.05, 0.02};
-  s.pads = test::parked_links(*s.model);
   s.readings.resize(pad_points_object_m.size());
-  for (size_t k = 0; k < pad_points_object_m.size(); ++k) {
-    const Vec3 x = s.truth * pad_points_object_m[k];
-    s.pads.world_T_link[test::kFirstPadLink + k] = Pose::from_translation(x);
-    s.readings[k] = {true, 1.0, x};
-  }
+  for (size_t k = 0; k < pad_points_object_m.size(); ++k) s.readings[k] = {true, 1.0, s.truth * pad_points_object_m[k]};
   return s;
 }
 
@@ -225,7 +219,7 @@ TEST(Estimator, TactileCorrectionSignDrivesPredictedDistanceToZero) {
   const Vec3 h(0.03, 0.04, 0.05);
   TouchScene s = touch_scene({{h.x(), 0.0, 0.0}}, Box{h});
   s.truth = Pose{};
-  s.pads.world_T_link[test::kFirstPadLink] = Pose::from_translation({h.x(), 0.0, 0.0});
+  s.readings[0].point_world_m = {h.x(), 0.0, 0.0};
   ObjectEstimate e;
   e.initialised = true;
   e.world_T_object = Pose::from_translation({-0.001, 0.0, 0.0});
@@ -234,14 +228,14 @@ TEST(Estimator, TactileCorrectionSignDrivesPredictedDistanceToZero) {
   TactileScratch scratch;
   init_tactile_scratch(*s.model, scratch);
   scratch.relative_damping = 0.0;  // plain Gauss-Newton
-  ASSERT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 1);
+  ASSERT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 1);
   EXPECT_NEAR(scratch.l_hat_m[0], 0.001, 1e-12);  // l_hat > 0: apart
   EXPECT_NEAR(scratch.correction[0], 0.001, 1e-8);  // dc = (W^T)^+ l_hat moves the object to the pad
   EXPECT_NEAR(e.world_T_object.translation_m.x(), 0.0, 1e-8);
   // Moving by dc changes l by -W^T dc: the predicted distance is now zero.
   init_tactile_scratch(*s.model, scratch);
   scratch.relative_damping = 0.0;
-  estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
+  estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch);
   EXPECT_NEAR(scratch.l_hat_m[0], 0.0, 1e-8);
 }
 
@@ -254,14 +248,14 @@ TEST(Estimator, TactileCorrectionMovesABiasedEstimateTowardsTheTruth) {
 
   ObjectEstimate e = biased(s.truth, 0.003, 0.02);
   const double start_m = position_error_m(e, s.truth), start_rad = rotation_error_rad(e, s.truth);
-  for (int i = 0; i < 10; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 9);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 9);
   EXPECT_LT(position_error_m(e, s.truth), 0.5 * start_m);
   EXPECT_LT(rotation_error_rad(e, s.truth), 0.5 * start_rad);
 
   // The full step (gain 1) is a Gauss-Newton step: a few reach the truth.
   p.estimator_tactile_gain = 1.0;
   e = biased(s.truth, 0.003, 0.02);
-  for (int i = 0; i < 4; ++i) estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
+  for (int i = 0; i < 4; ++i) estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch);
   EXPECT_LT(position_error_m(e, s.truth), 1e-5);
   EXPECT_LT(rotation_error_rad(e, s.truth), 1e-4);
 }
@@ -272,25 +266,25 @@ TEST(Estimator, TactileCorrectionUsesOnlyTouchingPadsAndLeavesUnobservableDirect
   std::vector<Vec3> points = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, 0, -r}, {0, -r, 0}};
   TouchScene s = touch_scene(points, Sphere{r});
   s.readings[4].touching = false;  // this pad is far off the estimate's surface, but not touching
-  s.pads.world_T_link[test::kFirstPadLink + 4] = Pose::from_translation(s.truth * Vec3(0.0, -0.06, 0.0));
+  s.readings[4].point_world_m = s.truth * Vec3(0.0, -0.06, 0.0);
   Params p;
   p.estimator_tactile_gain = 1.0;
   TactileScratch scratch;
   init_tactile_scratch(*s.model, scratch);
   ObjectEstimate e = biased(s.truth, 0.003, 0.05);
   const Mat3 rotation_before = e.world_T_object.rotation;
-  for (int i = 0; i < 5; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 4);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 4);
   EXPECT_LT(position_error_m(e, s.truth), 1e-5);
   EXPECT_LT((e.world_T_object.rotation - rotation_before).norm(), 1e-9);
 
   // No touching pad (or an uninitialised estimate): no change.
   for (auto& reading : s.readings) reading.touching = false;
   const Pose before = e.world_T_object;
-  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 0);
+  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 0);
   EXPECT_EQ(e.world_T_object.translation_m, before.translation_m);
   ObjectEstimate fresh;
   s.readings[0].touching = true;
-  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, fresh, scratch), 0);
+  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, fresh, scratch), 0);
 }
 
 // Three pads around a sphere just below its equator (a fingertip grasp from above), each pressed
@@ -316,7 +310,7 @@ TEST(Estimator, RelativeDampingKeepsAPoorlyConstrainedDirectionFromBeingThrown) 
     e.initialised = true;
     e.world_T_object = s.truth;
     scratch.relative_damping = relative_damping;
-    EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 3);
+    EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 3);
     return (s.truth.inverse() * e.world_T_object).translation_m;
   };
   const Vec3 plain = vertical_throw(0.0), damped = vertical_throw(0.05);
@@ -331,7 +325,7 @@ TEST(Estimator, RelativeDampingKeepsAPoorlyConstrainedDirectionFromBeingThrown) 
   e.world_T_object = s.truth;
   e.world_T_object.translation_m += s.truth.rotation * Vec3(0.002, 0.0, 0.0);
   scratch.relative_damping = 0.05;
-  estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
+  estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch);
   EXPECT_LT(std::abs((s.truth.inverse() * e.world_T_object).translation_m.x()), 0.0005)
       << "one update takes most of a 2 mm horizontal bias";
 }
