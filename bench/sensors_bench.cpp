@@ -147,13 +147,15 @@ void BM_EstimatorTactileUpdate(benchmark::State& state) {
                             {0.01, -h.y(), 0.0}, {0.0, 0.01, h.z()}, {0.01, 0.0, -h.z()}};
   ObjectModel object;
   object.shape = Box{h};
+  KinematicsData kin;
+  resize_kinematics(model.robot, kin);
   std::vector<TactileReading> readings(m_c);
   for (int k = 0; k < m_c; ++k) {
     PadModel pad;
     pad.link = 1 + k;
     pad.position_link_m = Vec3::Zero();
     model.hand.pads.push_back(pad);
-    readings[k] = {true, 1.0, points[k]};  // the sensed contact locations
+    readings[k] = {true, 1.0, points[k], true};  // the sensed contact locations
   }
   Params params;
   TactileScratch scratch;
@@ -166,7 +168,7 @@ void BM_EstimatorTactileUpdate(benchmark::State& state) {
   std::int64_t i = 0;
   for (auto _ : state) {
     if (i++ % 64 == 0) estimate.world_T_object = biased;  // keep a correction to make
-    benchmark::DoNotOptimize(estimator_tactile_update(model, params, object, readings, estimate, scratch));
+    benchmark::DoNotOptimize(estimator_tactile_update(model, params, object, readings, kin, estimate, scratch));
   }
 }
 BENCHMARK(BM_EstimatorTactileUpdate);

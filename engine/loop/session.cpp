@@ -578,7 +578,7 @@ void step_session(const Model& model, SessionData& d) {
       if (outlier) ++d.vision_rejected;
       else if (estimator_vision_update(p, phys->frame, d.t_s, e)) ++d.vision_frames;
     }
-    estimator_tactile_update(model, p, object, d.tactile, e, phys->tactile_scratch);
+    estimator_tactile_update(model, p, object, d.tactile, phys->measured_kin, e, phys->tactile_scratch);
     d.world_T_object_belief = e.initialised ? e.world_T_object : phys->prior_world_T_object;
     int touching = 0;
     for (int k = 0; k < m_c; ++k) {

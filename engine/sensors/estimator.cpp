@@ -52,8 +52,8 @@ void init_tactile_scratch(const Model& model, TactileScratch& scratch) {
 }
 
 int estimator_tactile_update(const Model& model, const Params& params, const ObjectModel& object,
-                             const std::vector<TactileReading>& readings, ObjectEstimate& estimate,
-                             TactileScratch& scratch) {
+                             const std::vector<TactileReading>& readings, const KinematicsData& pad_kinematics,
+                             ObjectEstimate& estimate, TactileScratch& scratch) {
   assert(scratch.W.cols() == model.pad_count() && "init_tactile_scratch first");
   scratch.used = 0;
   scratch.correction.setZero();
@@ -72,8 +72,9 @@ int estimator_tactile_update(const Model& model, const Params& params, const Obj
     if (!readings[k].touching) continue;
     // Where the pad feels the contact, not the pad's own point: the two lie 5 mm apart on the
     // default hand's fingertips, and driving the pad point onto the surface held the sphere's
-    // estimate 4 mm off the truth for the whole lift (measured).
-    const Vec3& x_m = readings[k].point_world_m;
+    // estimate 4 mm off the truth for the whole lift (measured). A pad that reports its force
+    // only (a robot's, through the driver) falls back to its own point.
+    const Vec3 x_m = readings[k].located ? readings[k].point_world_m : pad_point_world(model, pad_kinematics, k);
     const SurfacePoint s = nearest_surface_point(object.shape, object_R_world * (x_m - centre_m));
     if (!std::isfinite(s.signed_distance_m) || std::abs(s.signed_distance_m) > scratch.gate_m) continue;
     const Vec3 o_m = world_T_object * s.point_m;

@@ -56,13 +56,14 @@ struct TactileScratch {
 void init_tactile_scratch(const Model& model, TactileScratch& scratch);
 
 /// Tactile correction: for every touching pad k (readings[k].touching), x_k the contact location
-/// the pad senses (readings[k].point_world_m: a point of the real surface), its nearest point o_k,
-/// normal n_k and distance l_hat_k against the estimated object; then d c_hat = (W W^T + damping^2 I)^-1 W l_hat (the damped (W^T)^+ l_hat, a twist at
+/// the pad senses (readings[k].point_world_m, a point of the real surface) or, for a pad that
+/// reports no location, the pad's point from `pad_kinematics`; its nearest point o_k, normal n_k and
+/// distance l_hat_k against the estimated object; then d c_hat = (W W^T + damping^2 I)^-1 W l_hat (the damped (W^T)^+ l_hat, a twist at
 /// the object origin) and world_T_object <- displace(world_T_object, estimator_tactile_gain * d c_hat).
 /// Moving the object by dc changes l by -W^T dc, so the step drives l_hat towards 0. Returns the
 /// number of pads used (0: no change). No-op until the estimate is initialised.
 int estimator_tactile_update(const Model& model, const Params& params, const ObjectModel& object,
-                             const std::vector<TactileReading>& readings, ObjectEstimate& estimate,
-                             TactileScratch& scratch);
+                             const std::vector<TactileReading>& readings, const KinematicsData& pad_kinematics,
+                             ObjectEstimate& estimate, TactileScratch& scratch);
 
 }  // namespace graspd::engine

@@ -14,6 +14,7 @@ void sense_tactile(const Params& params, std::mt19937_64& rng, std::span<const P
     out[k].force_N = std::max(0.0, force_N);
     out[k].touching = out[k].force_N > params.tactile_threshold_N;
     out[k].point_world_m = raw[k].point_world_m;
+    out[k].located = raw[k].in_contact;
   }
 }
 

@@ -15,7 +15,8 @@ namespace graspd::engine {
 struct TactileReading {
   bool touching = false;             ///< force_N > tactile_threshold_N
   double force_N = 0.0;              ///< measured normal force, >= 0
-  Vec3 point_world_m = Vec3::Zero(); ///< reported contact location (the raw one, no noise)
+  Vec3 point_world_m = Vec3::Zero(); ///< reported contact location (the raw one, no noise), when `located`
+  bool located = false;              ///< the pad reports where it feels the contact (a robot's pad may give its force only)
 };
 
 /// One reading per pad: force = max(0, raw force (0 when not in contact) + N(0, tactile_noise_N^2)),

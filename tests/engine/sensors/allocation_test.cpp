@@ -60,7 +60,7 @@ TEST(Allocation, NoneInTheSensorAndEstimatorLoopAfterWarmUp) {
     vision_capture(*model, params, rng, t, displace(Pose{}, t * twist), links, vision);
     VisionMeasurement m;
     if (vision_receive(t, vision, m)) frames += estimator_vision_update(params, m, t, estimate);
-    tactile_used += estimator_tactile_update(*model, params, object, tactile, estimate, tactile_scratch);
+    tactile_used += estimator_tactile_update(*model, params, object, tactile, links, estimate, tactile_scratch);
   };
   for (int i = 0; i < 100; ++i) tick(i);  // warm-up
   const Counts c = count_allocations([&] {

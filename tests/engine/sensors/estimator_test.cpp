@@ -177,6 +177,7 @@ struct TouchScene {
   std::shared_ptr<Model> model;
   ObjectModel object;
   Pose truth;
+  KinematicsData pads;                    ///< parked, for readings without a location
   std::vector<TactileReading> readings;  ///< touching, at the pad points (the sensed contact locations)
 };
 
@@ -186,8 +187,9 @@ TouchScene touch_scene(const std::vector<Vec3>& pad_points_object_m, const Shape
   s.object = test::make_object("touched", shape);
   s.truth.rotation = rotation_from_rpy(0.3, -0.5, 0.8);
   s.truth.translation_m = {0.1, -0.05, 0.02};
+  s.pads = test::parked_links(*s.model);
   s.readings.resize(pad_points_object_m.size());
-  for (size_t k = 0; k < pad_points_object_m.size(); ++k) s.readings[k] = {true, 1.0, s.truth * pad_points_object_m[k]};
+  for (size_t k = 0; k < pad_points_object_m.size(); ++k) s.readings[k] = {true, 1.0, s.truth * pad_points_object_m[k], true};
   return s;
 }
 
@@ -228,15 +230,43 @@ TEST(Estimator, TactileCorrectionSignDrivesPredictedDistanceToZero) {
   TactileScratch scratch;
   init_tactile_scratch(*s.model, scratch);
   scratch.relative_damping = 0.0;  // plain Gauss-Newton
-  ASSERT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 1);
+  ASSERT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 1);
   EXPECT_NEAR(scratch.l_hat_m[0], 0.001, 1e-12);  // l_hat > 0: apart
   EXPECT_NEAR(scratch.correction[0], 0.001, 1e-8);  // dc = (W^T)^+ l_hat moves the object to the pad
   EXPECT_NEAR(e.world_T_object.translation_m.x(), 0.0, 1e-8);
   // Moving by dc changes l by -W^T dc: the predicted distance is now zero.
   init_tactile_scratch(*s.model, scratch);
   scratch.relative_damping = 0.0;
-  estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch);
+  estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
   EXPECT_NEAR(scratch.l_hat_m[0], 0.0, 1e-8);
+}
+
+// A pad that reports no contact location (a robot's pad with a force reading only) is taken at
+// its own point from the kinematics: with the pads' links put where the contacts are, the
+// correction is the one the located readings give; with the links parked far away, nothing.
+TEST(Estimator, TactileCorrectionWithoutALocationUsesThePadPoint) {
+  const Vec3 h(0.03, 0.04, 0.05);
+  TouchScene located = touch_scene(box_pad_points(h), Box{h});
+  TouchScene unlocated = located;
+  for (std::size_t k = 0; k < unlocated.readings.size(); ++k) {
+    unlocated.readings[k].located = false;
+    unlocated.pads.world_T_link[test::kFirstPadLink + k] = Pose::from_translation(located.readings[k].point_world_m);
+    unlocated.readings[k].point_world_m = Vec3(5.0, 5.0, 5.0);  // not to be read
+  }
+  Params p;
+  TactileScratch a, b;
+  init_tactile_scratch(*located.model, a);
+  init_tactile_scratch(*unlocated.model, b);
+  ObjectEstimate ea = biased(located.truth, 0.003, 0.02), eb = ea;
+  ASSERT_EQ(estimator_tactile_update(*located.model, p, located.object, located.readings, located.pads, ea, a), 9);
+  ASSERT_EQ(estimator_tactile_update(*unlocated.model, p, unlocated.object, unlocated.readings, unlocated.pads, eb, b), 9);
+  EXPECT_LT((ea.world_T_object.translation_m - eb.world_T_object.translation_m).norm(), 1e-12);
+
+  TouchScene parked = unlocated;
+  parked.pads = test::parked_links(*parked.model);
+  ObjectEstimate ec = biased(located.truth, 0.003, 0.02);
+  EXPECT_EQ(estimator_tactile_update(*parked.model, p, parked.object, parked.readings, parked.pads, ec, b), 0)
+      << "the parked pads are far outside the gate";
 }
 
 TEST(Estimator, TactileCorrectionMovesABiasedEstimateTowardsTheTruth) {
@@ -248,14 +278,14 @@ TEST(Estimator, TactileCorrectionMovesABiasedEstimateTowardsTheTruth) {
 
   ObjectEstimate e = biased(s.truth, 0.003, 0.02);
   const double start_m = position_error_m(e, s.truth), start_rad = rotation_error_rad(e, s.truth);
-  for (int i = 0; i < 10; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 9);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 9);
   EXPECT_LT(position_error_m(e, s.truth), 0.5 * start_m);
   EXPECT_LT(rotation_error_rad(e, s.truth), 0.5 * start_rad);
 
   // The full step (gain 1) is a Gauss-Newton step: a few reach the truth.
   p.estimator_tactile_gain = 1.0;
   e = biased(s.truth, 0.003, 0.02);
-  for (int i = 0; i < 4; ++i) estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch);
+  for (int i = 0; i < 4; ++i) estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
   EXPECT_LT(position_error_m(e, s.truth), 1e-5);
   EXPECT_LT(rotation_error_rad(e, s.truth), 1e-4);
 }
@@ -273,18 +303,18 @@ TEST(Estimator, TactileCorrectionUsesOnlyTouchingPadsAndLeavesUnobservableDirect
   init_tactile_scratch(*s.model, scratch);
   ObjectEstimate e = biased(s.truth, 0.003, 0.05);
   const Mat3 rotation_before = e.world_T_object.rotation;
-  for (int i = 0; i < 5; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 4);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 4);
   EXPECT_LT(position_error_m(e, s.truth), 1e-5);
   EXPECT_LT((e.world_T_object.rotation - rotation_before).norm(), 1e-9);
 
   // No touching pad (or an uninitialised estimate): no change.
   for (auto& reading : s.readings) reading.touching = false;
   const Pose before = e.world_T_object;
-  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 0);
+  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 0);
   EXPECT_EQ(e.world_T_object.translation_m, before.translation_m);
   ObjectEstimate fresh;
   s.readings[0].touching = true;
-  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, fresh, scratch), 0);
+  EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, fresh, scratch), 0);
 }
 
 // Three pads around a sphere just below its equator (a fingertip grasp from above), each pressed
@@ -310,7 +340,7 @@ TEST(Estimator, RelativeDampingKeepsAPoorlyConstrainedDirectionFromBeingThrown) 
     e.initialised = true;
     e.world_T_object = s.truth;
     scratch.relative_damping = relative_damping;
-    EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch), 3);
+    EXPECT_EQ(estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch), 3);
     return (s.truth.inverse() * e.world_T_object).translation_m;
   };
   const Vec3 plain = vertical_throw(0.0), damped = vertical_throw(0.05);
@@ -325,7 +355,7 @@ TEST(Estimator, RelativeDampingKeepsAPoorlyConstrainedDirectionFromBeingThrown) 
   e.world_T_object = s.truth;
   e.world_T_object.translation_m += s.truth.rotation * Vec3(0.002, 0.0, 0.0);
   scratch.relative_damping = 0.05;
-  estimator_tactile_update(*s.model, p, s.object, s.readings, e, scratch);
+  estimator_tactile_update(*s.model, p, s.object, s.readings, s.pads, e, scratch);
   EXPECT_LT(std::abs((s.truth.inverse() * e.world_T_object).translation_m.x()), 0.0005)
       << "one update takes most of a 2 mm horizontal bias";
 }
