@@ -743,7 +743,7 @@ void step_session(const Model& model, SessionData& d) {
           f = std::max(0.0, f - rate_N);
         if (!pressing && f <= 0.0) continue;
         // At the contact the pad's tactile sensor feels (it may lie off the pad's own point).
-        if (r.touching) pad_jacobian_at(model, phys->measured_kin, k, r.point_world_m, phys->pad_jacobian, 0);
+        if (r.touching && r.located) pad_jacobian_at(model, phys->measured_kin, k, r.point_world_m, phys->pad_jacobian, 0);
         else pad_jacobian(model, phys->measured_kin, k, phys->pad_jacobian, 0);
         phys->pad_axis.noalias() = phys->pad_jacobian.transpose() * pad_normal_world(model, phys->measured_kin, k);
         phys->finger_torque_Nm += phys->pad_axis * f;
