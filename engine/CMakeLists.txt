@@ -29,7 +29,9 @@ target_compile_definitions(graspd_driver PRIVATE BOOST_DLL_USE_STD_FS
   GRASPD_BUILD_PLUGIN_DIR="${GRASPD_PLUGIN_OUTPUT_DIR}"
   GRASPD_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/lib/graspd/plugins")
 graspd_engine_part(safety DEPS graspd_driver)
-graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_sensors graspd_world graspd_safety)
+# The grasp controller of a physical session: phases, closing schedule, in-hand palm, grip force.
+graspd_engine_part(controller DEPS graspd_grasp graspd_sensors)
+graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_controller graspd_sensors graspd_world graspd_safety)
 graspd_engine_part(scenario DEPS graspd_loop)
 # The loop's runner owns a thread; its reset command builds setups with the scenario part (a
 # cycle of two static libraries, which CMake links by repeating them).

@@ -227,6 +227,7 @@ void apply_command(const Model& model, SessionData& d, const Command& c) {
           log_event(d, EventType::LimitHit);
         }
       }
+      apply_live_params(model, d);  // the world's keys reach ODE at once
       log_event(d, EventType::ParamsChanged, Vec3(static_cast<double>(c.param_count), 0, 0));
       return;
     case CommandType::DragStart: {
@@ -258,11 +259,14 @@ void apply_command(const Model& model, SessionData& d, const Command& c) {
       log_event(d, c.impulse ? EventType::Impulse : EventType::ForceStarted, x.vector, x.point_world_m);
       return;
     }
-    case CommandType::MoveObject:
-      d.world_T_object_true.translation_m = vec(c.position_m);
-      if (c.has_rotation) d.world_T_object_true.rotation = rotation_from_rpy(c.rpy_rad[0], c.rpy_rad[1], c.rpy_rad[2]);
+    case CommandType::MoveObject: {
+      Pose pose = d.world_T_object_true;
+      pose.translation_m = vec(c.position_m);
+      if (c.has_rotation) pose.rotation = rotation_from_rpy(c.rpy_rad[0], c.rpy_rad[1], c.rpy_rad[2]);
+      move_object(model, d, pose);  // a physical object's body too
       log_event(d, EventType::ObjectMoved, d.world_T_object_true.translation_m);
       return;
+    }
     case CommandType::TimeScale:
       d.control.time_scale = std::clamp(c.time_scale, kMinTimeScale, kMaxTimeScale);
       return;

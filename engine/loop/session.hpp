@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/controller/grasp_controller.hpp"
 #include "engine/grasp/planner.hpp"
 #include "engine/grasp/virtual_object.hpp"
 #include "engine/loop/recording.hpp"
@@ -68,11 +69,7 @@ struct SessionSetup {
   double duration_s = 6.0;
   std::uint64_t seed = 1;
   bool physics = false;       ///< the ODE world, sensors and estimator; else the hand follows the plan exactly
-  double lift_height_m = 0;   ///< > 0: once held for `hold_before_s`, lift the object by this much
-  double lift_duration_s = 1.0;
-  double hold_before_s = 0.3;
-  double track_radius_m = 0;  ///< > 0: once held, drag the object along a horizontal circle
-  double track_speed_m_s = 0.1;
+  GraspHooks hooks;           ///< physics: what the scenario adds once the hand holds the object (lift, track)
 };
 
 /// Stage order of one tick.
@@ -110,10 +107,6 @@ struct RunControl {
 
 struct PhysicsData;  // the ODE world and the sensor models (session.cpp)
 
-/// Grasp phases of a physical session.
-enum class GraspPhase { Approach, Closing, Held, Lifting, Carrying };
-const char* phase_name(GraspPhase phase);
-
 struct SessionData {
   SessionData();
   ~SessionData();
@@ -149,13 +142,10 @@ struct SessionData {
   std::vector<TactileReading> tactile;           ///< one per pad, this tick
   Eigen::VectorXd joint_position_measured_rad;   ///< encoders, every robot dof
   Eigen::VectorXd joint_torque_Nm;               ///< commanded (clamped) torques, every robot dof
-  Eigen::VectorXd grip_force_command_N;          ///< per pad: the normal force its finger presses with
-  GraspPhase phase = GraspPhase::Approach;
-  double phase_since_s = 0.0;
+  GraspControllerData grasp;                     ///< the grasp controller: phase, closing schedule, hold, grip forces
   Pose palm_T_object_lifted;                     ///< the grasp right after the lift
   bool touched_table_after_lift = false;
   double in_hand_drift_m = 0.0;                  ///< carrying: how far the object moved in the hand since the lift (truth)
-  double lift_start_s = -1.0;
   bool object_on_table = false;
   std::int64_t vision_frames = 0;    ///< camera frames fused into the estimate
   std::int64_t vision_rejected = 0;  ///< frames rejected as outliers while the object was held
@@ -175,11 +165,9 @@ struct SessionData {
   std::size_t events_dropped = 0;
   Recording recording;
   StageTimes timing;
-  std::vector<double> row_scratch;
+  HandConfiguration hand_reported;  ///< the hand the planner evaluated this tick, before its step (recorded)
+  std::vector<PadChange> pad_changes;  ///< scratch: the pads that touched or let go this tick (m_c)
 };
-
-/// Column names of the recording for `model` (the CSV of `graspd run --csv`).
-std::vector<std::string> recording_columns(const Model& model);
 
 /// A session ready to run: state from `setup`, every buffer allocated. `recording_rows` rows
 /// of telemetry are kept (default: the whole run).
@@ -205,6 +193,14 @@ void reset_session(const Model& model, SessionData& data);
 /// One tick of the fixed pipeline: script, sense, estimate, plan, command, step, publish.
 /// Never throws on numerical trouble: a fault is logged and the session reset.
 void step_session(const Model& model, SessionData& data);
+
+/// A live parameter change (SetParams): the parts that keep their own copy take it at once
+/// (the ODE world's gravity, friction, contact and solver settings).
+void apply_live_params(const Model& model, SessionData& data);
+
+/// Moves the object to `world_T_object` at rest: the true pose, and in a physical session the
+/// ODE body (its velocity zeroed), so the move holds on the next tick.
+void move_object(const Model& model, SessionData& data, const Pose& world_T_object);
 
 /// The robot's link poses to show: physical sessions the whole simulated (or measured) robot, arm
 /// included; kinematic ones the planned hand (the arm is not simulated there).

@@ -73,6 +73,17 @@ struct Params {
   double grip_yield_gain_per_s = 0.0;   ///< held before a lift: the palm command goes towards where the arm is pushed (0: stiff)
   double grip_closing_speed_m_s = 0.03;  ///< how fast the closing fingers' distance target falls
   double grip_search_depth_m = 0.004;    ///< a pad not yet touching aims this far into the believed surface
+  // The grasp controller (engine/controller): how far the command may lead the measured state,
+  // the touch debounce, and the in-hand follow.
+  double grip_palm_lead_m = 0.02;        ///< in the hand: the palm command within this of the measured palm
+  double grip_palm_lead_rad = 0.2;       ///< the palm command's rotation within this of the measured palm
+  double grip_finger_lead_rad = 0.15;    ///< each finger command within this of the planned joint
+  double grip_closing_palm_lead_m = 0.003;  ///< closing: the palm command within this of the measured palm
+  double grip_touch_debounce_s = 0.03;   ///< a pad letting go this long at most does not restart the hold's count
+  double grip_follow_gain_per_s = 10.0;  ///< in the hand: how fast the palm follows the object's drift in it
+  double grip_follow_leak = 0.2;         ///< leak of that follow: a steady drift is followed by 1 / (1 + leak)
+  double grip_null_space_when_held = 0.0;  ///< 1: the null-space term runs while the hand holds the object
+  double planner_null_space_scaled = 1.0;  ///< physics: 1 scales the null-space step by 1/max(1, eps_grasp)
 
   // Sensors.
   double encoder_resolution_rad = 1e-4;
@@ -87,11 +98,27 @@ struct Params {
   double estimator_vision_gain = 0.3;    ///< share of the innovation taken per measurement
   double estimator_velocity_gain = 0.05;
   double estimator_tactile_gain = 0.1;
-  double vision_gate_m = 0.01;           ///< a held object's frame farther than this from the estimate is rejected   ///< share of the tactile correction taken per tick
+  double vision_gate_m = 0.01;           ///< a held object's frame farther than this from the estimate is rejected
+  double estimator_stale_frames = 3.0;   ///< without a frame for this many frame periods the velocity fades
+  double estimator_stale_fade_per_s = 20.0;  ///< how fast it fades then
 
   // Disturbances.
   double drag_stiffness_per_kg = 400.0;  ///< drag spring k / m (1/s^2), critically damped
   double drag_max_force_N = 20.0;
+
+  // Kinematic sessions (physics none): the object as a damped point mass.
+  double kinematic_object_damping_per_s = 10.0;
+
+  // Physical scenarios (lift, track): the hooks of the grasp controller and the push.
+  double scenario_hold_before_s = 0.3;       ///< every pad touches this long before the hand holds
+  double scenario_lift_height_m = 0.10;      ///< lift: the held object rises this much
+  double scenario_lift_duration_s = 1.0;     ///< lift: over this time (minimum jerk)
+  double scenario_push_time_s = 3.5;         ///< lift: when the push hits the held object
+  double scenario_push_impulse_Ns = 0.04;    ///< lift: its impulse, along world +y (0: no push)
+  double scenario_track_radius_m = 0.05;     ///< track: radius of the drag's circle
+  double scenario_track_speed_m_s = 0.1;     ///< track: speed along it
+  double scenario_track_yield_gain_per_s = 400.0;  ///< track: the compliant hold (grip.yield_gain_per_s at least this)
+  double scenario_palm_rate_rad_s = 0.05;    ///< physical scenarios: the palm's rotation rate cap (planner.max_palm_rate_rad_s at most this)
 
   // fig12 script.
   double fig12_jump_time_s = 2.0;

@@ -24,10 +24,6 @@ constexpr std::array kScenarios = {
 /// Offset of the hand's grasp centre from the object at the start of an approach.
 const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 
-/// The palm's rotation rate cap of the physical grasping scenarios.
-constexpr double kPhysicalPalmRate_rad_s = 0.05;
-constexpr double kTrackYieldGain_per_s = 400.0;  ///< track's compliant hold (grip.yield_gain_per_s)
-
 }  // namespace
 
 std::span<const ScenarioInfo> scenarios() { return kScenarios; }
@@ -71,19 +67,23 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
     if (!physics) throw std::invalid_argument("scenario '" + name + "' needs physics (--physics ode)");
     // A real arm turns the palm slowly near an object on a table: a tilted palm sweeps the fingers
     // into the table and shoves the object.
-    s.params.max_palm_rate_rad_s = std::min(s.params.max_palm_rate_rad_s, kPhysicalPalmRate_rad_s);
+    s.params.max_palm_rate_rad_s = std::min(s.params.max_palm_rate_rad_s, params.scenario_palm_rate_rad_s);
     s.world_T_palm = palm_pose_for_grasp_centre(model, object_centre + kApproachOffset_m);  // the arm's home replaces it
     s.virtual_approach = true;
+    s.hooks.hold_before_s = params.scenario_hold_before_s;
     if (name == "lift") {
-      s.lift_height_m = 0.10;
-      s.lift_duration_s = 1.0;
-      s.script.push_back({3.5, EventType::PushApplied, Vec3(0.0, 0.04, 0.0)});
+      // The lift is a motion of the held object (and so of the palm), after the hold.
+      s.hooks.held_motion.displacement_m = Vec3(0.0, 0.0, params.scenario_lift_height_m);
+      s.hooks.held_motion.duration_s = params.scenario_lift_duration_s;
+      if (params.scenario_push_impulse_Ns != 0.0)
+        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, Vec3(0.0, params.scenario_push_impulse_Ns, 0.0)});
     } else {
-      s.track_radius_m = 0.05;
-      s.track_speed_m_s = 0.1;
+      // Track: once held, the drag spring pulls the object along a horizontal circle.
+      s.hooks.drag_path.radius_m = params.scenario_track_radius_m;
+      s.hooks.drag_path.speed_m_s = params.scenario_track_speed_m_s;
       // The spring pulls with a few newtons (400/s^2 per kg over the few centimetres the object
       // lags its target): the stiff arm would hold the object against it; the compliant hold goes along.
-      s.params.grip_yield_gain_per_s = std::max(s.params.grip_yield_gain_per_s, kTrackYieldGain_per_s);
+      s.params.grip_yield_gain_per_s = std::max(s.params.grip_yield_gain_per_s, params.scenario_track_yield_gain_per_s);
     }
   } else if (name == "hold") {
     s.world_T_palm = palm_pose_for_grasp_centre(model, object_centre);
@@ -232,11 +232,11 @@ GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria)
 
   nlohmann::json& c = g.criteria;
   const SessionSetup& s = data.setup;
-  if (s.lift_height_m > 0) {
-    c["lifted"] = g.carrying_from_s >= 0 && g.lifted_m >= criteria.lifted_share * s.lift_height_m;
+  if (s.hooks.held_motion.active()) {
+    c["lifted"] = g.carrying_from_s >= 0 && g.lifted_m >= criteria.lifted_share * s.hooks.held_motion.displacement_m.z();
     c["never_touched_table_after_lift"] = g.carrying_from_s >= 0 && !g.touched_table_after_lift;
     c["ends_within_drift"] = g.carrying_from_s >= 0 && g.drift_final_m <= criteria.max_drift_m;
-  } else if (s.track_radius_m > 0) {
+  } else if (s.hooks.drag_path.active()) {
     c["held"] = g.held_at_s >= 0;
     c["kept_touching"] = g.held_at_s >= 0 && g.all_touching_share >= criteria.min_touching_share;
   } else {
@@ -290,7 +290,7 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
   if (data.setup.physics) {
     const GraspReport g = grasp_report(data);
     json grasp;
-    grasp["final_phase"] = phase_name(data.phase);
+    grasp["final_phase"] = phase_name(data.grasp.phase);
     auto time_or_null = [](double t) { return t < 0 ? json(nullptr) : json(t); };
     grasp["held_at_s"] = time_or_null(g.held_at_s);
     grasp["lift_started_s"] = time_or_null(g.lift_started_s);

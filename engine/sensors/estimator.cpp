@@ -99,4 +99,24 @@ int estimator_tactile_update(const Model& model, const Params& params, const Obj
   return used;
 }
 
+void estimator_predict_carried(double dt_s, const Pose& palm_before, const Pose& palm_now, const Vec6& palm_motion,
+                               ObjectEstimate& e) {
+  if (!e.initialised) return;
+  const Pose delta = palm_now * palm_before.inverse();
+  e.world_T_object = delta * e.world_T_object;
+  Vec6 twist = palm_motion / dt_s;
+  twist.head<3>() += twist.tail<3>().cross(e.world_T_object.translation_m - palm_now.translation_m);
+  e.twist = twist;
+}
+
+void estimator_predict_free(const Params& p, double t_now_s, ObjectEstimate& e) {
+  estimator_predict(p.dt_s, e);
+  if (t_now_s - e.last_vision_exposure_s > p.estimator_stale_frames / p.vision_rate_hz)
+    e.twist *= std::max(0.0, 1.0 - p.estimator_stale_fade_per_s * p.dt_s);
+}
+
+bool estimator_frame_is_outlier(const Params& p, bool carried, const VisionMeasurement& m, const ObjectEstimate& e) {
+  return carried && e.initialised && (m.world_T_object.translation_m - e.world_T_object.translation_m).norm() > p.vision_gate_m;
+}
+
 }  // namespace graspd::engine

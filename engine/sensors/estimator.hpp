@@ -24,6 +24,21 @@ struct ObjectEstimate {
 /// Constant velocity: world_T_object <- displace(world_T_object, twist * dt_s). No-op until initialised.
 void estimator_predict(double dt_s, ObjectEstimate& estimate);
 
+/// A held object moves with the hand: the estimate is carried by the palm's measured motion from
+/// `palm_before` to `palm_now` (`palm_motion`: that displacement as a twist at the palm origin)
+/// and its twist becomes the palm's. No-op until initialised.
+void estimator_predict_carried(double dt_s, const Pose& palm_before, const Pose& palm_now, const Vec6& palm_motion,
+                               ObjectEstimate& estimate);
+
+/// Constant velocity while frames come; without a fresh frame for estimator.stale_frames frame
+/// periods (occlusion) the velocity fades at estimator.stale_fade_per_s.
+void estimator_predict_free(const Params& params, double t_now_s, ObjectEstimate& estimate);
+
+/// While the hand holds the object, a frame farther than estimator.vision_gate_m from the carried
+/// estimate is an outlier (the object is mostly hidden by the fingers then).
+bool estimator_frame_is_outlier(const Params& params, bool carried, const VisionMeasurement& m,
+                                const ObjectEstimate& estimate);
+
 /// Fuses a vision frame exposed at m.exposure_time_s into the estimate held for `t_now_s`.
 /// The estimate is taken back to the exposure time with its own velocity (lag = now - exposure),
 /// the innovation r = m - estimate(exposure) (a twist: translation and world-frame rotation

@@ -54,7 +54,7 @@ TEST(Allocation, PhysicalTicksAllocateNothingAfterWarmUp) {
   EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << "approach and closing";
   EXPECT_EQ(allocations_over(*model, *session, 1000), 0) << "holding and lifting";
   EXPECT_EQ(allocations_over(*model, *session, 2000), 0) << "carrying, through the push at 3.5 s";
-  EXPECT_EQ(session->phase, GraspPhase::Carrying) << "the window covered the whole lift";
+  EXPECT_EQ(session->grasp.phase, GraspPhase::Carrying) << "the window covered the whole lift";
 }
 
 }  // namespace

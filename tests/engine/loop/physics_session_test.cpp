@@ -39,7 +39,7 @@ TEST(PhysicsSession, FingersPressWithTheForceSetPointOnceEveryPadTouches) {
   auto model = load_model(test::default_config());
   const Params& params = model->defaults;
   SessionSetup setup = make_setup(*model, "lift", params, model->object_index("sphere"), 1, 2.6, true);
-  setup.lift_height_m = 0;  // closing and squeezing only
+  setup.hooks.held_motion.displacement_m.setZero();  // closing and squeezing only
   auto d = make_session(*model, setup);
   run_to_end(*model, *d);
   const Recording& rec = d->recording;

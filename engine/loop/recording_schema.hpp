@@ -1,0 +1,51 @@
+// The recording schema: one table of column groups (name, unit, description, how the value is
+// read from the session). The CSV header, the recording's rows, the server's history window and
+// the web client's column list all come from it; nothing else lists columns or their offsets.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/loop/session.hpp"
+
+namespace graspd::engine {
+
+/// One column of the recording.
+struct ColumnSpec {
+  std::string name;         ///< e.g. "l_thumb_pad", "palm_x"
+  const char* unit;         ///< SI unit, or "1" for dimensionless, "bool" for 0/1, "enum" for codes
+  const char* description;
+};
+
+/// How a group of columns repeats.
+enum class ColumnRepeat {
+  One,             ///< one column, named by the group
+  Xyz,             ///< three columns: the group's name + "x", "y", "z"
+  PerPad,          ///< one per pad: the group's name + the pad's name
+  PerFingerJoint,  ///< one per finger joint: the group's name + the joint's name
+  PerEvaluation,   ///< one per evaluation function: kEvaluationNames
+};
+
+/// A group of columns and how each value is read from the session after a tick (index: the
+/// axis, pad, finger joint or evaluation function).
+struct ColumnGroup {
+  const char* name;
+  ColumnRepeat repeat;
+  const char* unit;
+  const char* description;
+  double (*value)(const Model& model, const SessionData& data, int index);
+};
+
+/// The groups, in column order.
+std::span<const ColumnGroup> recording_groups();
+
+/// The columns of the recording for `model`, in order.
+std::vector<ColumnSpec> recording_schema(const Model& model);
+/// Their names (the CSV header).
+std::vector<std::string> recording_column_names(const Model& model);
+
+/// Writes this tick's row (recording_schema(model).size() values). No allocation.
+void write_recording_row(const Model& model, const SessionData& data, std::span<double> row);
+
+}  // namespace graspd::engine

@@ -1,0 +1,53 @@
+// Stage 5, control: the command. Kinematic sessions: the free-floating hand follows the plan
+// exactly. Physical ones: arm IK realises the planned palm, the fingers take the planned joints,
+// gravity feed-forward, the grasp controller's grip-force loop, then the safety layer and the
+// driver's write. Both: the contacts against the true object pose, for telemetry.
+#include "engine/loop/stages.hpp"
+
+namespace graspd::engine {
+namespace {
+
+/// The command through the safety layer to the driver: position targets (the servo's, without
+/// the force-controlled directions), their velocities and the feed-forward; in torque mode the
+/// loop's own PD torques. The simulation driver servos them as a robot would.
+void command_driver(const Model& model, SessionData& d, PhysicsData& phys) {
+  d.driver_command.position_rad = phys.q_servo;
+  d.driver_command.velocity_rad_s = phys.qd_target;
+  if (d.safety.config.mode == CommandMode::Torque)
+    servo_torques(model, d.params, phys.q_servo, phys.qd_target, d.joint_position_measured_rad,
+                  d.driver_state.joint_velocity_rad_s, phys.gravity_ff, d.driver_command.torque_Nm);
+  else
+    d.driver_command.torque_Nm = phys.gravity_ff;
+  d.safety.dt_s = d.params.dt_s;
+  safety_write(*session_driver(d), d.hardware() ? driver_clock_s() : d.t_s, d.t_s, d.driver_command, d.driver_state,
+               d.safety);
+  d.joint_torque_Nm = d.hardware() ? d.driver_state.joint_torque_Nm : phys.sim_driver->applied_torque_Nm();
+  publish_safety_notices(d);
+}
+
+void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
+  const Params& p = d.params;
+  arm_ik_step(model, p, d.hand.world_T_palm, phys.q_target, phys.ik);
+  for (int i = 0; i < model.finger_dof_count(); ++i)
+    phys.q_target[model.hand.finger_dofs[static_cast<std::size_t>(i)]] = d.hand.theta_rad[i];
+  phys.qd_target = (phys.q_target - phys.q_target_previous) / p.dt_s;
+  phys.q_target_previous = phys.q_target;
+  gravity_torques(model, phys.measured_kin, Vec3(0, 0, -p.gravity_m_s2), phys.gravity_ff);
+  phys.q_servo = phys.q_target;
+  grip_force_control(model, p, d.tactile, phys.measured_kin, d.joint_position_measured_rad, d.grasp, phys.q_servo,
+                     phys.qd_target, phys.gravity_ff);
+  command_driver(model, d, phys);
+  compute_contacts(model, phys.true_kin, session_object(model, d), d.world_T_object_true, d.truth_contacts);
+  d.palm_tracking_error_m =
+      (phys.true_kin.world_T_link[model.hand.palm_link].translation_m - d.hand.world_T_palm.translation_m).norm();
+}
+
+}  // namespace
+
+void control(const Model& model, SessionData& d) {
+  if (PhysicsData* phys = d.physics.get()) control_physical(model, d, *phys);
+  else compute_contacts(model, d.planner.kin, session_object(model, d), d.world_T_object_true, d.truth_contacts);
+  d.eps_contact_true = contact_evaluation(d.truth_contacts.distance_m, d.params.contact_weight);
+}
+
+}  // namespace graspd::engine
