@@ -154,14 +154,15 @@ ConvergenceReport convergence_report(const SessionData& data, double threshold) 
   return report;
 }
 
-GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria) {
-  GraspReport g;
+namespace {
+
+/// Phase times, the share of the held time with every pad touching, and the contact and estimate
+/// figures while held.
+void held_figures(const SessionData& data, GraspReport& g) {
   const Recording& rec = data.recording;
   const std::size_t n = rec.size();
-  if (n == 0) return g;
-  const int t_col = rec.column("t"), phase_col = rec.column("phase"), z_col = rec.column("obj_z"),
-            drift_col = rec.column("in_hand_drift_m"), est_col = rec.column("est_error_m"),
-            ct_col = rec.column("eps_contact_true"), c_col = rec.column("eps_contact");
+  const int t_col = rec.column("t"), phase_col = rec.column("phase"), drift_col = rec.column("in_hand_drift_m"),
+            est_col = rec.column("est_error_m"), ct_col = rec.column("eps_contact_true"), c_col = rec.column("eps_contact");
   std::vector<int> force_cols;
   for (std::size_t c = 0; c < rec.column_count(); ++c)
     if (rec.columns()[c].rfind("f_", 0) == 0) force_cols.push_back(static_cast<int>(c));
@@ -191,45 +192,48 @@ GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria)
     g.eps_contact_true_mean = ct_sum / held_rows;
     g.estimate_error_mean_m = est_sum / held_rows;
   }
-  g.lifted_m = rec.at(n - 1, z_col) - data.setup.world_T_object.translation_m.z();
-  g.touched_table_after_lift = data.touched_table_after_lift;
-  g.drift_final_m = rec.at(n - 1, drift_col);
+}
 
-  // After each push: peaks, and when each figure settles for good.
-  for (const Event& e : data.events) {
-    if (e.type != EventType::PushApplied && e.type != EventType::Impulse) continue;
-    GraspReport::PushRecovery p;
-    p.t_s = e.t_s;
-    p.impulse_Ns = Vec3(e.values[0], e.values[1], e.values[2]);
-    double drift_end = rec.at(n - 1, drift_col);
-    double drift_last_out = -1, est_last_out = -1, ct_last_out = -1;
-    bool seen = false;
-    p.held = true;
-    for (std::size_t r = 0; r < n; ++r) {
-      const double t = rec.at(r, t_col);
-      if (t < e.t_s - 1e-9) {
-        p.drift_before_m = rec.at(r, drift_col);
-        continue;
-      }
-      seen = true;
-      const double drift = rec.at(r, drift_col), est = rec.at(r, est_col), ct = rec.at(r, ct_col);
-      p.drift_peak_m = std::max(p.drift_peak_m, drift);
-      p.estimate_error_peak_m = std::max(p.estimate_error_peak_m, est);
-      p.eps_contact_true_peak = std::max(p.eps_contact_true_peak, ct);
-      if (std::abs(drift - drift_end) > criteria.drift_settle_m) drift_last_out = t;
-      if (est > criteria.estimate_tolerance_m) est_last_out = t;
-      if (ct > criteria.eps_contact_threshold) ct_last_out = t;
-      if (static_cast<int>(rec.at(r, phase_col)) < static_cast<int>(GraspPhase::Held)) p.held = false;
+/// After the push `e`: peaks, and when each figure settles for good; false when the recording
+/// has no row after it.
+bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const Event& e, GraspReport::PushRecovery& p) {
+  const Recording& rec = data.recording;
+  const std::size_t n = rec.size();
+  const int t_col = rec.column("t"), phase_col = rec.column("phase"), drift_col = rec.column("in_hand_drift_m"),
+            est_col = rec.column("est_error_m"), ct_col = rec.column("eps_contact_true");
+  p.t_s = e.t_s;
+  p.impulse_Ns = Vec3(e.values[0], e.values[1], e.values[2]);
+  const double drift_end = rec.at(n - 1, drift_col);
+  double drift_last_out = -1, est_last_out = -1, ct_last_out = -1;
+  bool seen = false;
+  p.held = true;
+  for (std::size_t r = 0; r < n; ++r) {
+    const double t = rec.at(r, t_col);
+    if (t < e.t_s - 1e-9) {
+      p.drift_before_m = rec.at(r, drift_col);
+      continue;
     }
-    if (!seen) continue;
-    const double end = rec.at(n - 1, t_col);
-    auto settle = [&](double last_out) { return last_out < 0 ? 0.0 : (last_out >= end - 1e-9 ? -1.0 : last_out - e.t_s + data.params.dt_s); };
-    p.drift_settle_s = settle(drift_last_out);
-    p.estimate_recovery_s = settle(est_last_out);
-    p.eps_contact_true_recovery_s = settle(ct_last_out);
-    g.pushes.push_back(p);
+    seen = true;
+    const double drift = rec.at(r, drift_col), est = rec.at(r, est_col), ct = rec.at(r, ct_col);
+    p.drift_peak_m = std::max(p.drift_peak_m, drift);
+    p.estimate_error_peak_m = std::max(p.estimate_error_peak_m, est);
+    p.eps_contact_true_peak = std::max(p.eps_contact_true_peak, ct);
+    if (std::abs(drift - drift_end) > criteria.drift_settle_m) drift_last_out = t;
+    if (est > criteria.estimate_tolerance_m) est_last_out = t;
+    if (ct > criteria.eps_contact_threshold) ct_last_out = t;
+    if (static_cast<int>(rec.at(r, phase_col)) < static_cast<int>(GraspPhase::Held)) p.held = false;
   }
+  if (!seen) return false;
+  const double end = rec.at(n - 1, t_col);
+  auto settle = [&](double last_out) { return last_out < 0 ? 0.0 : (last_out >= end - 1e-9 ? -1.0 : last_out - e.t_s + data.params.dt_s); };
+  p.drift_settle_s = settle(drift_last_out);
+  p.estimate_recovery_s = settle(est_last_out);
+  p.eps_contact_true_recovery_s = settle(ct_last_out);
+  return true;
+}
 
+/// The scenario's named success criteria, and success when all are met.
+void grasp_criteria(const SessionData& data, const GraspCriteria& criteria, GraspReport& g) {
   nlohmann::json& c = g.criteria;
   const SessionSetup& s = data.setup;
   if (s.hooks.held_motion.active()) {
@@ -244,11 +248,101 @@ GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria)
   }
   g.success = true;
   for (const auto& [name, ok] : c.items()) g.success = g.success && ok.get<bool>();
+}
+
+}  // namespace
+
+GraspReport grasp_report(const SessionData& data, const GraspCriteria& criteria) {
+  GraspReport g;
+  const Recording& rec = data.recording;
+  const std::size_t n = rec.size();
+  if (n == 0) return g;
+  held_figures(data, g);
+  g.lifted_m = rec.at(n - 1, rec.column("obj_z")) - data.setup.world_T_object.translation_m.z();
+  g.touched_table_after_lift = data.touched_table_after_lift;
+  g.drift_final_m = rec.at(n - 1, rec.column("in_hand_drift_m"));
+  for (const Event& e : data.events) {
+    if (e.type != EventType::PushApplied && e.type != EventType::Impulse) continue;
+    GraspReport::PushRecovery p;
+    if (push_recovery(data, criteria, e, p)) g.pushes.push_back(p);
+  }
+  grasp_criteria(data, criteria, g);
   return g;
 }
 
+namespace {
+
+using nlohmann::json;
+
+json time_or_null(double t) { return t < 0 ? json(nullptr) : json(t); }
+
+/// The convergence section; `success` becomes whether the initial convergence and every recovery
+/// were fast enough (1.5 s, 0.5 s).
+json convergence_json(const SessionData& data, bool& success) {
+  const ConvergenceReport report = convergence_report(data);
+  json conv;
+  conv["threshold"] = report.threshold;
+  conv["initial_s"] = time_or_null(report.initial_convergence_s);
+  json recoveries = json::array();
+  success = report.initial_convergence_s >= 0 && report.initial_convergence_s <= 1.5;
+  for (const auto& r : report.recoveries) {
+    recoveries.push_back({{"event", event_name(r.event.type)},
+                          {"t", r.event.t_s},
+                          {"eps_contact_before", r.eps_contact_before},
+                          {"eps_contact_peak", r.eps_contact_peak},
+                          {"eps_grasp_before", r.eps_grasp_before},
+                          {"eps_grasp_peak", r.eps_grasp_peak},
+                          {"eps_grasp_low", r.eps_grasp_low},
+                          {"recovery_s", time_or_null(r.recovery_s)}});
+    success = success && r.recovery_s >= 0 && r.recovery_s <= 0.5;
+  }
+  conv["recoveries"] = recoveries;
+  return conv;
+}
+
+json push_json(const GraspReport::PushRecovery& r) {
+  return {{"t", r.t_s},
+          {"impulse_Ns", {r.impulse_Ns.x(), r.impulse_Ns.y(), r.impulse_Ns.z()}},
+          {"drift_before_m", r.drift_before_m},
+          {"drift_peak_m", r.drift_peak_m},
+          {"drift_settle_s", time_or_null(r.drift_settle_s)},
+          {"estimate_error_peak_m", r.estimate_error_peak_m},
+          {"estimate_recovery_s", time_or_null(r.estimate_recovery_s)},
+          {"eps_contact_true_peak", r.eps_contact_true_peak},
+          {"eps_contact_true_recovery_s", time_or_null(r.eps_contact_true_recovery_s)},
+          {"held", r.held}};
+}
+
+/// The grasp section of a physical run.
+json grasp_json(const SessionData& data, const GraspReport& g) {
+  json grasp;
+  grasp["final_phase"] = phase_name(data.grasp.phase);
+  grasp["held_at_s"] = time_or_null(g.held_at_s);
+  grasp["lift_started_s"] = time_or_null(g.lift_started_s);
+  grasp["carrying_from_s"] = time_or_null(g.carrying_from_s);
+  grasp["lifted_m"] = g.lifted_m;
+  grasp["touched_table_after_lift"] = g.touched_table_after_lift;
+  grasp["in_hand_drift_final_m"] = g.drift_final_m;
+  grasp["in_hand_drift_max_m"] = g.drift_max_m;
+  grasp["all_pads_touching_share"] = g.all_touching_share;
+  grasp["eps_contact_mean"] = g.eps_contact_mean;
+  grasp["eps_contact_max"] = g.eps_contact_max;
+  grasp["eps_contact_true_mean"] = g.eps_contact_true_mean;
+  grasp["eps_contact_true_max"] = g.eps_contact_true_max;
+  grasp["estimate_error_mean_m"] = g.estimate_error_mean_m;
+  grasp["vision_frames"] = data.vision_frames;
+  grasp["vision_rejected"] = data.vision_rejected;
+  json pushes = json::array();
+  for (const auto& r : g.pushes) pushes.push_back(push_json(r));
+  grasp["pushes"] = pushes;
+  grasp["success"] = g.success;
+  grasp["criteria"] = g.criteria;
+  return grasp;
+}
+
+}  // namespace
+
 nlohmann::json run_summary(const Model& model, const SessionData& data) {
-  using nlohmann::json;
   json j;
   j["scenario"] = data.setup.scenario;
   j["object"] = model.objects[static_cast<std::size_t>(data.setup.object)].name;
@@ -267,62 +361,11 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     events.push_back({{"t", e.t_s}, {"type", event_name(e.type)}, {"values", e.values}});
   j["events"] = events;
   j["events_dropped"] = data.events_dropped;
-
-  const ConvergenceReport report = convergence_report(data);
-  json conv;
-  conv["threshold"] = report.threshold;
-  conv["initial_s"] = report.initial_convergence_s < 0 ? json(nullptr) : json(report.initial_convergence_s);
-  json recoveries = json::array();
-  bool success = report.initial_convergence_s >= 0 && report.initial_convergence_s <= 1.5;
-  for (const auto& r : report.recoveries) {
-    recoveries.push_back({{"event", event_name(r.event.type)},
-                          {"t", r.event.t_s},
-                          {"eps_contact_before", r.eps_contact_before},
-                          {"eps_contact_peak", r.eps_contact_peak},
-                          {"eps_grasp_before", r.eps_grasp_before},
-                          {"eps_grasp_peak", r.eps_grasp_peak},
-                          {"eps_grasp_low", r.eps_grasp_low},
-                          {"recovery_s", r.recovery_s < 0 ? json(nullptr) : json(r.recovery_s)}});
-    success = success && r.recovery_s >= 0 && r.recovery_s <= 0.5;
-  }
-  conv["recoveries"] = recoveries;
-  j["convergence"] = conv;
+  bool success = false;
+  j["convergence"] = convergence_json(data, success);
   if (data.setup.physics) {
     const GraspReport g = grasp_report(data);
-    json grasp;
-    grasp["final_phase"] = phase_name(data.grasp.phase);
-    auto time_or_null = [](double t) { return t < 0 ? json(nullptr) : json(t); };
-    grasp["held_at_s"] = time_or_null(g.held_at_s);
-    grasp["lift_started_s"] = time_or_null(g.lift_started_s);
-    grasp["carrying_from_s"] = time_or_null(g.carrying_from_s);
-    grasp["lifted_m"] = g.lifted_m;
-    grasp["touched_table_after_lift"] = g.touched_table_after_lift;
-    grasp["in_hand_drift_final_m"] = g.drift_final_m;
-    grasp["in_hand_drift_max_m"] = g.drift_max_m;
-    grasp["all_pads_touching_share"] = g.all_touching_share;
-    grasp["eps_contact_mean"] = g.eps_contact_mean;
-    grasp["eps_contact_max"] = g.eps_contact_max;
-    grasp["eps_contact_true_mean"] = g.eps_contact_true_mean;
-    grasp["eps_contact_true_max"] = g.eps_contact_true_max;
-    grasp["estimate_error_mean_m"] = g.estimate_error_mean_m;
-    grasp["vision_frames"] = data.vision_frames;
-    grasp["vision_rejected"] = data.vision_rejected;
-    json pushes = json::array();
-    for (const auto& r : g.pushes)
-      pushes.push_back({{"t", r.t_s},
-                        {"impulse_Ns", {r.impulse_Ns.x(), r.impulse_Ns.y(), r.impulse_Ns.z()}},
-                        {"drift_before_m", r.drift_before_m},
-                        {"drift_peak_m", r.drift_peak_m},
-                        {"drift_settle_s", time_or_null(r.drift_settle_s)},
-                        {"estimate_error_peak_m", r.estimate_error_peak_m},
-                        {"estimate_recovery_s", time_or_null(r.estimate_recovery_s)},
-                        {"eps_contact_true_peak", r.eps_contact_true_peak},
-                        {"eps_contact_true_recovery_s", time_or_null(r.eps_contact_true_recovery_s)},
-                        {"held", r.held}});
-    grasp["pushes"] = pushes;
-    grasp["success"] = g.success;
-    grasp["criteria"] = g.criteria;
-    j["grasp"] = grasp;
+    j["grasp"] = grasp_json(data, g);
     success = g.success;
   }
   j["success"] = success;
