@@ -23,61 +23,85 @@ std::size_t at(int i) { return static_cast<std::size_t>(i); }
 // clang-format off
 const std::array kGroups = {
   ColumnGroup{"t", ColumnRepeat::One, "s", "session time at the start of the tick",
-              [](M, D d, int) { return d.t_s - d.params.dt_s; }},
+              [](M, D d, std::span<double> out) { out[0] = d.t_s - d.params.dt_s; }},
   ColumnGroup{"eps_grasp", ColumnRepeat::One, "1", "grasp evaluation eps_grasp, Eqn (27), at the planner's state",
-              [](M, D d, int) { return d.planner.evaluation.grasp; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grasp; }},
   ColumnGroup{"eps_contact", ColumnRepeat::One, "m^2", "contact evaluation l^T M_l l against the planner's distance targets",
-              [](M, D d, int) { return d.planner.evaluation.contact; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.contact; }},
   ColumnGroup{"", ColumnRepeat::PerEvaluation, "1", "the paper's evaluation functions (grasp-math.md section 4)",
-              [](M, D d, int i) { return d.planner.evaluation.components[at(i)]; }},
+              [](M, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.planner.evaluation.components[at(i)];
+              }},
   ColumnGroup{"l_", ColumnRepeat::PerPad, "m", "contact distance of the pad to the believed object (the planner's)",
-              [](M, D d, int k) { return d.planner.contacts.distance_m[k]; }},
+              [](M, D d, std::span<double> out) {
+                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.planner.contacts.distance_m[k];
+              }},
   ColumnGroup{"q_", ColumnRepeat::PerFingerJoint, "rad", "finger joint the planner evaluated (before its step)",
-              [](M, D d, int i) { return d.hand_reported.theta_rad[i]; }},
+              [](M, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.hand_reported.theta_rad[i];
+              }},
   ColumnGroup{"palm_", ColumnRepeat::Xyz, "m", "palm origin the planner evaluated (before its step), world",
-              [](M, D d, int i) { return d.hand_reported.world_T_palm.translation_m[i]; }},
+              [](M, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.hand_reported.world_T_palm.translation_m[i];
+              }},
   ColumnGroup{"obj_", ColumnRepeat::Xyz, "m", "true object position, world",
-              [](M, D d, int i) { return d.world_T_object_true.translation_m[i]; }},
+              [](M, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.world_T_object_true.translation_m[i];
+              }},
   ColumnGroup{"est_", ColumnRepeat::Xyz, "m", "believed (estimated) object position, world",
-              [](M, D d, int i) { return d.world_T_object_belief.translation_m[i]; }},
+              [](M, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.world_T_object_belief.translation_m[i];
+              }},
   ColumnGroup{"target_", ColumnRepeat::Xyz, "m", "grasp target position (the virtual object while it approaches), world",
-              [](M, D d, int i) { return d.grasp_target.translation_m[i]; }},
+              [](M, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.grasp_target.translation_m[i];
+              }},
   ColumnGroup{"eps_contact_true", ColumnRepeat::One, "m^2", "contact evaluation of the true distances against 0",
-              [](M, D d, int) { return d.eps_contact_true; }},
+              [](M, D d, std::span<double> out) { out[0] = d.eps_contact_true; }},
   ColumnGroup{"approach", ColumnRepeat::One, "bool", "1 while the virtual object approaches",
-              [](M, D d, int) { return d.virtual_object.active ? 1.0 : 0.0; }},
+              [](M, D d, std::span<double> out) { out[0] = d.virtual_object.active ? 1.0 : 0.0; }},
   ColumnGroup{"barrier_joint_limit", ColumnRepeat::One, "1", "joint-limit barrier term of eps_grasp",
-              [](M, D d, int) { return d.planner.evaluation.joint_limit_barrier; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.joint_limit_barrier; }},
   ColumnGroup{"barrier_self_collision", ColumnRepeat::One, "1", "self-collision barrier term of eps_grasp",
-              [](M, D d, int) { return d.planner.evaluation.self_collision_barrier; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.self_collision_barrier; }},
   ColumnGroup{"pad_alignment", ColumnRepeat::One, "1", "pad-alignment term of eps_grasp",
-              [](M, D d, int) { return d.planner.evaluation.pad_alignment; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.pad_alignment; }},
   ColumnGroup{"phase", ColumnRepeat::One, "enum", "grasp phase: 0 approach, 1 closing, 2 held, 3 lifting, 4 carrying",
-              [](M, D d, int) { return static_cast<double>(d.grasp.phase); }},
+              [](M, D d, std::span<double> out) { out[0] = static_cast<double>(d.grasp.phase); }},
   ColumnGroup{"on_table", ColumnRepeat::One, "bool", "1 while the object touches the table",
-              [](M, D d, int) { return d.object_on_table ? 1.0 : 0.0; }},
+              [](M, D d, std::span<double> out) { out[0] = d.object_on_table ? 1.0 : 0.0; }},
   ColumnGroup{"palm_error_m", ColumnRepeat::One, "m", "distance of the true palm from the commanded one",
-              [](M, D d, int) { return d.palm_tracking_error_m; }},
+              [](M, D d, std::span<double> out) { out[0] = d.palm_tracking_error_m; }},
   ColumnGroup{"f_", ColumnRepeat::PerPad, "N", "measured normal force of the pad (tactile)",
-              [](M, D d, int k) { return d.tactile.empty() ? 0.0 : d.tactile[at(k)].force_N; }},
+              [](M, D d, std::span<double> out) {
+                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.tactile.empty() ? 0.0 : d.tactile[at(k)].force_N;
+              }},
   ColumnGroup{"ltrue_", ColumnRepeat::PerPad, "m", "contact distance of the pad to the true object",
-              [](M, D d, int k) { return d.truth_contacts.distance_m[k]; }},
+              [](M, D d, std::span<double> out) {
+                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.truth_contacts.distance_m[k];
+              }},
   ColumnGroup{"ltarget_", ColumnRepeat::PerPad, "m", "the planner's contact-distance target of the pad (closing schedule, hold)",
-              [](M, D d, int k) { return d.planner.distance_target_m[k]; }},
+              [](M, D d, std::span<double> out) {
+                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.planner.distance_target_m[k];
+              }},
   ColumnGroup{"fcmd_", ColumnRepeat::PerPad, "N", "normal force the pad's finger is commanded to press with",
-              [](M, D d, int k) { return d.grasp.grip_force_command_N.size() > 0 ? d.grasp.grip_force_command_N[k] : 0.0; }},
+              [](M, D d, std::span<double> out) {
+                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.grasp.grip_force_command_N.size() > 0 ? d.grasp.grip_force_command_N[k] : 0.0;
+              }},
   ColumnGroup{"in_hand_drift_m", ColumnRepeat::One, "m", "carrying: how far the object moved in the hand since the lift (truth)",
-              [](M, D d, int) { return d.in_hand_drift_m; }},
+              [](M, D d, std::span<double> out) { out[0] = d.in_hand_drift_m; }},
   ColumnGroup{"est_error_m", ColumnRepeat::One, "m", "distance of the believed object position from the true one",
-              [](M, D d, int) { return (d.world_T_object_belief.translation_m - d.world_T_object_true.translation_m).norm(); }},
+              [](M, D d, std::span<double> out) { out[0] = (d.world_T_object_belief.translation_m - d.world_T_object_true.translation_m).norm(); }},
   ColumnGroup{"palm_meas_", ColumnRepeat::Xyz, "m", "palm origin as the robot holds it (physics), else as planned, world",
-              [](M m, D d, int i) { return palm_true(m, d).translation_m[i]; }},
+              [](M m, D d, std::span<double> out) {
+                for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = palm_true(m, d).translation_m[i];
+              }},
   ColumnGroup{"palm_tilt_rad", ColumnRepeat::One, "rad", "angle of the palm normal from straight down",
-              [](M m, D d, int) { return std::acos(std::clamp(-palm_true(m, d).rotation.col(2).z(), -1.0, 1.0)); }},
+              [](M m, D d, std::span<double> out) { out[0] = std::acos(std::clamp(-palm_true(m, d).rotation.col(2).z(), -1.0, 1.0)); }},
   ColumnGroup{"clearance_rows", ColumnRepeat::One, "1", "active rows of the planner's link-clearance task",
-              [](M, D d, int) { return static_cast<double>(d.planner.clearance_rows); }},
+              [](M, D d, std::span<double> out) { out[0] = static_cast<double>(d.planner.clearance_rows); }},
   ColumnGroup{"link_gap_min_m", ColumnRepeat::One, "m", "smallest gap of a non-pad link to the object (1 when none was measured)",
-              [](M, D d, int) { return std::isfinite(d.planner.clearance_min_gap_m) ? d.planner.clearance_min_gap_m : 1.0; }},
+              [](M, D d, std::span<double> out) { out[0] = std::isfinite(d.planner.clearance_min_gap_m) ? d.planner.clearance_min_gap_m : 1.0; }},
 };
 // clang-format on
 
@@ -123,8 +147,11 @@ std::vector<std::string> recording_column_names(const Model& model) {
 
 void write_recording_row(const Model& model, const SessionData& d, std::span<double> row) {
   std::size_t c = 0;
-  for (const ColumnGroup& g : kGroups)
-    for (int i = 0, n = repeat_count(model, g.repeat); i < n; ++i) row[c++] = g.value(model, d, i);
+  for (const ColumnGroup& g : kGroups) {
+    const auto n = static_cast<std::size_t>(repeat_count(model, g.repeat));
+    g.write(model, d, row.subspan(c, n));
+    c += n;
+  }
   assert(c == row.size());
 }
 

@@ -27,14 +27,14 @@ enum class ColumnRepeat {
   PerEvaluation,   ///< one per evaluation function: kEvaluationNames
 };
 
-/// A group of columns and how each value is read from the session after a tick (index: the
-/// axis, pad, finger joint or evaluation function).
+/// A group of columns and how its values are read from the session after a tick: `write` fills
+/// one value per column of the group (per axis, pad, finger joint or evaluation function).
 struct ColumnGroup {
   const char* name;
   ColumnRepeat repeat;
   const char* unit;
   const char* description;
-  double (*value)(const Model& model, const SessionData& data, int index);
+  void (*write)(const Model& model, const SessionData& data, std::span<double> out);
 };
 
 /// The groups, in column order.
