@@ -37,7 +37,11 @@ graspd_engine_part(scenario DEPS graspd_loop)
 # cycle of two static libraries, which CMake links by repeating them).
 find_package(Threads REQUIRED)
 target_link_libraries(graspd_loop PUBLIC Threads::Threads graspd_scenario)
+# Recordings: the MCAP writer and reader (zstd-compressed chunks, Debian's libzstd) and a
+# session's channels in it.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+graspd_engine_part(recording DEPS graspd_loop nlohmann_json::nlohmann_json PRIVATE_LIBS PkgConfig::ZSTD)
 
 # Everything, for the binaries.
 add_library(graspd_engine INTERFACE)
-target_link_libraries(graspd_engine INTERFACE graspd_scenario)
+target_link_libraries(graspd_engine INTERFACE graspd_scenario graspd_recording)

@@ -10,6 +10,8 @@ PACKAGES=(
   libeigen3-dev libode-dev liburdfdom-dev libassimp-dev libfcl-dev libqhull-dev
   libboost-dev libboost-system-dev libboost-filesystem-dev libboost-program-options-dev
   nlohmann-json3-dev libspdlog-dev libcli11-dev
+  libzstd-dev  # MCAP recordings: zstd-compressed chunks (engine/recording)
+  python3 python3-websockets  # the Python client (clients/python) and its test
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium  # the browser tests (tests/web) drive Debian's chromium with playwright-core
 )
