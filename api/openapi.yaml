@@ -10,25 +10,30 @@ info:
     Commands are the same JSON as on the WebSocket (see asyncapi.yaml).
 servers:
   - url: http://127.0.0.1:8080/api/v1
+security: [{}]  # GETs are open; POST and DELETE name the bearer token themselves
 paths:
   /health:
     get:
       operationId: health
+      summary: Server health
       responses:
         '200': {description: The server is up., content: {application/json: {schema: {$ref: '#/components/schemas/Health'}}}}
   /scenarios:
     get:
       operationId: listScenarios
+      summary: List the scenarios
       responses:
         '200': {description: The scenarios., content: {application/json: {schema: {$ref: '#/components/schemas/ScenarioList'}}}}
   /params:
     get:
       operationId: listParams
+      summary: List the parameters
       responses:
-        '200': {description: Every parameter with its default, unit and range., content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
+        '200': {description: 'Every parameter with its default, unit and range.', content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
   /meshes/objects/{name}:
     get:
       operationId: getObjectMesh
+      summary: An object's mesh file
       description: The source mesh file of a mesh object (hello's objects[].mesh_url).
       parameters:
         - {name: name, in: path, required: true, schema: {type: string, pattern: '^[A-Za-z0-9_.-]{1,128}$'}}
@@ -38,20 +43,23 @@ paths:
   /meshes/links/{link}/{visual}:
     get:
       operationId: getLinkMesh
+      summary: A robot link's mesh file
       description: The mesh file of a URDF mesh visual (hello's links[].visuals[].mesh_url).
       parameters:
         - {name: link, in: path, required: true, schema: {type: integer, minimum: 0}}
         - {name: visual, in: path, required: true, schema: {type: integer, minimum: 0}}
       responses:
-        '200': {description: The file, typed by its format., content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
+        '200': {description: 'The file, typed by its format.', content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
         '404': {$ref: '#/components/responses/Error'}
   /sessions:
     get:
       operationId: listSessions
+      summary: List the sessions
       responses:
         '200': {description: The sessions., content: {application/json: {schema: {$ref: '#/components/schemas/SessionList'}}}}
     post:
       operationId: createSession
+      summary: Create a session
       security: [{bearer: []}, {}]
       requestBody:
         content: {application/json: {schema: {$ref: '#/components/schemas/CreateSession'}}}
@@ -66,12 +74,14 @@ paths:
     parameters: [{$ref: '#/components/parameters/SessionId'}]
     get:
       operationId: inspectSession
+      summary: Inspect a session
       responses:
         '200': {description: A full state snapshot., content: {application/json: {schema: {$ref: '#/components/schemas/SessionDetail'}}}}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
     delete:
       operationId: deleteSession
+      summary: Delete a session
       security: [{bearer: []}, {}]
       responses:
         '200': {description: Deleted; its WebSocket clients are closed., content: {application/json: {schema: {$ref: '#/components/schemas/Deleted'}}}}
@@ -82,6 +92,7 @@ paths:
     parameters: [{$ref: '#/components/parameters/SessionId'}]
     post:
       operationId: sendCommand
+      summary: Send a command
       security: [{bearer: []}, {}]
       requestBody:
         description: One command, the same JSON as on the WebSocket (asyncapi.yaml, components.schemas.Command).
@@ -101,6 +112,7 @@ paths:
       - {name: to, in: query, description: last time (s), schema: {type: number}}
     get:
       operationId: exportTelemetry
+      summary: Export the recording window
       description: The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`.
       responses:
         '200':
@@ -110,6 +122,60 @@ paths:
             application/json: {schema: {$ref: '#/components/schemas/TelemetryExport'}}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+  /sessions/{id}/recordings:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    get:
+      operationId: listSessionRecordings
+      summary: List a session's recordings
+      description: 'The on-disk MCAP recordings of the session (serve --data-dir; docs/recordings.md).'
+      responses:
+        '200': {description: The recordings., content: {application/json: {schema: {$ref: '#/components/schemas/RecordingList'}}}}
+        '404': {description: 'The server keeps no recordings (code no_recordings: start it with --data-dir).', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+  /recordings:
+    get:
+      operationId: listRecordings
+      summary: List the recordings
+      description: 'Every MCAP recording of the data folder (serve --data-dir DIR), live ones included.'
+      responses:
+        '200': {description: The recordings., content: {application/json: {schema: {$ref: '#/components/schemas/RecordingList'}}}}
+        '404': {description: 'The server keeps no recordings (code no_recordings).', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+  /recordings/{name}:
+    parameters:
+      - {name: name, in: path, required: true, schema: {type: string, pattern: '^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,122}\.mcap$'}}
+    get:
+      operationId: downloadRecording
+      summary: Download a recording
+      description: >-
+        The MCAP file (channels /graspd/state, /graspd/events, /graspd/params, /graspd/scene,
+        /graspd/safety; the URDF and meshes as attachments). A live recording is readable up to its
+        last flushed chunk (at most 0.5 s old); a finished one has its summary and index.
+      responses:
+        '200': {description: The file., content: {application/x-mcap: {schema: {type: string, format: binary}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+    delete:
+      operationId: deleteRecording
+      summary: Delete a recording
+      security: [{bearer: []}, {}]
+      responses:
+        '200': {description: Deleted., content: {application/json: {schema: {type: object, required: [deleted], properties: {deleted: {type: string}}}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {description: 'Still being written (code live): delete its session first.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+  /openapi.yaml:
+    get:
+      operationId: getOpenApi
+      summary: This specification
+      responses:
+        '200': {description: The OpenAPI document the server implements., content: {application/yaml: {schema: {type: string}}}}
+  /asyncapi.yaml:
+    get:
+      operationId: getAsyncApi
+      summary: The WebSocket specification
+      description: 'The AsyncAPI document of the graspd.v1 WebSocket. The same endpoint speaks the Foxglove WebSocket protocol to a client that offers the subprotocol foxglove.websocket.v1 (docs/recordings.md).'
+      responses:
+        '200': {description: The AsyncAPI document., content: {application/yaml: {schema: {type: string}}}}
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
@@ -120,6 +186,23 @@ components:
       description: An error.
       content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
   schemas:
+    RecordingList:
+      type: object
+      required: [data_dir, recordings]
+      properties:
+        data_dir: {type: string}
+        recordings:
+          type: array
+          items:
+            type: object
+            required: [name, session, bytes, age_s, live, url]
+            properties:
+              name: {type: string, description: '<session>-<UTC time>.mcap'}
+              session: {type: string}
+              bytes: {type: integer, minimum: 0}
+              age_s: {type: number, description: seconds since its last write}
+              live: {type: boolean, description: still being written}
+              url: {type: string}
     Num: {type: [number, 'null'], description: a number; null where the value is not finite}
     Vec3: {type: array, items: {$ref: '#/components/schemas/Num'}, minItems: 3, maxItems: 3}
     Pose:
@@ -279,7 +362,7 @@ components:
                 state: {enum: [UNCONFIGURED, INACTIVE, ACTIVE, FAULT]}
                 fault: {enum: [none, estop, stale_state, missed_cycles, read_error, write_error, activate_error, non_finite_command]}
                 hardware: {type: boolean, description: a robot's driver (else the simulation)}
-                trips: {type: integer, minimum: 0, description: watchdog trips, driver errors and e-stops since the start}
+                trips: {type: integer, minimum: 0, description: 'watchdog trips, driver errors and e-stops since the start'}
                 watchdog_bad_cycles: {type: integer, minimum: 0, description: cycles in a row without a fresh state (or with a missed deadline)}
                 state_age_s: {$ref: '#/components/schemas/Num'}
                 limit_hits:

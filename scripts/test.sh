@@ -10,6 +10,13 @@ bash scripts/build.sh
 # The server tests (tests/server, run by ctest) drive a real graspd serve with node's ws client.
 echo "test: npm packages of the server tests"
 npm ci --prefix tests/server --no-audit --no-fund
+# The recording tests (tests/recording: @mcap/core, @foxglove/ws-protocol) and the spec lint.
+npm ci --prefix tests/recording --no-audit --no-fund
+npm ci --prefix tests/api --no-audit --no-fund
+
+# The API specifications the server serves, linted with @redocly/cli (its recommended rules).
+echo "test: lint api/openapi.yaml and api/asyncapi.yaml (redocly)"
+npm run lint --prefix tests/api
 
 echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.

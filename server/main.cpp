@@ -14,6 +14,7 @@
 #include "engine/loop/runner.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/bench_rt.hpp"
+#include "server/recordings_cli.hpp"
 #include "server/server.hpp"
 
 namespace {
@@ -26,7 +27,7 @@ struct RunOptions {
   std::string physics = "ode";
   bool realtime = false;
   double duration_s = 6.0;
-  std::string csv_path, summary_path, object, config;
+  std::string csv_path, summary_path, object, config, mcap_path;
   std::uint64_t seed = 1;
   std::vector<std::string> assignments;
   std::string driver, driver_config;       ///< --driver NAME|PATH, --driver-config FILE
@@ -156,6 +157,11 @@ int run(const RunOptions& o) {
     data->recording.write_csv(out);
     std::cout << "csv: " << fs::absolute(o.csv_path).string() << '\n';
   }
+  if (!o.mcap_path.empty()) {
+    ensure_parent(o.mcap_path);
+    const std::size_t states = graspd::server::write_run_mcap(*model, *data, o.mcap_path);
+    std::cout << "mcap: " << fs::absolute(o.mcap_path).string() << " (" << states << " states)\n";
+  }
   if (!o.summary_path.empty()) {
     ensure_parent(o.summary_path);
     std::ofstream out(o.summary_path);
@@ -188,6 +194,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--duration", o.duration_s, "simulated time (s)")->capture_default_str();
   run_cmd->add_option("--csv", o.csv_path, "write the telemetry, one row per 1 ms step");
   run_cmd->add_option("--summary", o.summary_path, "write the summary JSON");
+  run_cmd->add_option("--mcap", o.mcap_path, "write an MCAP recording: state per step, events, params, scene, safety (docs/recordings.md)");
   run_cmd->add_option("--object", o.object, "built-in object name or a mesh file (OBJ, STL, PLY, glTF)");
   run_cmd->add_option("--seed", o.seed, "seed of every random source")->capture_default_str();
   run_cmd->add_option("--set", o.assignments, "key=value (graspd params lists the keys)");
@@ -220,6 +227,14 @@ int main(int argc, char** argv) {
                         "seconds of 1 kHz telemetry kept per session")
       ->capture_default_str();
   serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
+  auto& rec = serve_o.config.manager.recordings;  // docs/recordings.md
+  serve_cmd->add_option("--data-dir", rec.data_dir, "write an MCAP recording of every session into this folder");
+  serve_cmd->add_option_function<double>(
+      "--data-max-mb", [&rec](double mb) { rec.max_total_bytes = static_cast<std::uint64_t>(mb * 1048576.0); },
+      "the folder's recordings at most (MiB; the oldest finished ones are deleted; default 1024)")
+      ->check(CLI::Range(1.0, 1e7));
+  serve_cmd->add_option("--data-max-age", rec.max_age_s, "seconds a finished recording is kept")
+      ->capture_default_str()->check(CLI::Range(1.0, 1e9));
   serve_cmd->add_flag_function(
       "--realtime-io", [&serve_o](std::int64_t) { serve_o.config.io_realtime_priority = 10; },
       "also run the io threads (publisher, sockets) SCHED_FIFO, at priority 10 below the loops' 80");
@@ -254,8 +269,14 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--driver-config", serve_driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
   serve_cmd->add_option("--plugin-dir", serve_plugin_dirs, "a folder driver plugins load from (repeat)");
 
+  std::string export_mcap, export_csv;
+  auto* export_cmd = app.add_subcommand("export", "write the state channel of an MCAP recording as CSV (for pandas)");
+  export_cmd->add_option("file", export_mcap, "the .mcap file (from run --mcap or serve --data-dir)")->required();
+  export_cmd->add_option("--csv", export_csv, "the CSV to write ('-': stdout)")->required();
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (export_cmd->parsed()) return graspd::server::export_mcap_csv(export_mcap, export_csv);
     if (run_cmd->parsed()) return run(o);
     if (bench_cmd->parsed())
       return graspd::server::bench_rt(load_model(bench_config.empty() ? default_config_path() : bench_config), bench_o);

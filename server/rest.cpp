@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "engine/scenario/scenario.hpp"
+#include "server/recordings_rest.hpp"
 #include "server/ws.hpp"
 
 namespace graspd::server {
@@ -110,6 +111,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
   if (path.rfind(prefix, 0) != 0) return error_response(req, 404, "not_found", "unknown API path " + path + " (the API is under /api/v1)");
   const std::string p = path.substr(prefix.size());
   auto& mgr = ctx.sessions;
+  if (auto r = handle_recording_routes(ctx, req, p)) return std::move(*r);  // server/recordings.cpp
 
   if (p == "/health") {
     if (method != http::verb::get) return error_response(req, 405, "method_not_allowed", "use GET");

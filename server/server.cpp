@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "engine/model/model.hpp"
+#include "server/foxglove.hpp"
 #include "server/rest.hpp"
 #include "server/static_files.hpp"
 #include "server/ws.hpp"
@@ -155,7 +156,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     bool present = false;
     if (auto [t, p] = bearer_token(req); p) token = t, present = true;
     const auto protos = req.find(http::field::sec_websocket_protocol);
-    bool offers_v1 = false;
+    bool offers_v1 = false, offers_foxglove = false;
     if (protos != req.end()) {
       std::string list(protos->value());
       std::size_t pos = 0;
@@ -169,6 +170,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
           subprotocol = item;
         }
         if (item == "graspd.v1") offers_v1 = true;
+        if (item == FoxgloveSession::kSubprotocol) offers_foxglove = true;
         if (comma == std::string::npos) break;
         pos = comma + 1;
       }
@@ -181,6 +183,16 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     if (ok < 0) return reject(req, 401, "unauthorized", "the token is wrong");
     if (ctx_.connections.load() > ctx_.config.max_connections)
       return reject(req, 503, "capacity", "too many connections");
+    if (offers_foxglove) {  // the Foxglove WebSocket protocol (server/foxglove.hpp); ?rate_hz=N for the state
+      bool rp = false;
+      const std::string rate = query_value(target, "rate_hz", rp);
+      char* end = nullptr;
+      const double rate_hz = rp ? std::strtod(rate.c_str(), &end) : 50.0;
+      if (rp && (end == rate.c_str() || !(rate_hz >= 1 && rate_hz <= 1000)))
+        return reject(req, 400, "out_of_range", "rate_hz must be a number in [1, 1000]");
+      std::make_shared<FoxgloveSession>(stream_.release_socket(), ctx_, session, ok == 1, rate_hz)->run(std::move(req));
+      return;
+    }
     auto ws = std::make_shared<WsSession>(stream_.release_socket(), ctx_, session, ok == 1, subprotocol);
     ws->run(std::move(req));
   }

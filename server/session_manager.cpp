@@ -68,18 +68,50 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
   runner_->start();
 }
 
-ServerSession::~ServerSession() { runner_->stop(); }
+ServerSession::~ServerSession() {
+  runner_->stop();
+  pump();  // the last rows into the recording, which closes with the session
+}
+
+void ServerSession::attach_recorder(std::shared_ptr<Recorder> recorder) {
+  std::lock_guard lock(mu_);
+  recorder_ = std::move(recorder);
+  recorder_->push_params(0.0, params_, "initial");
+}
+
+std::shared_ptr<Recorder> ServerSession::recorder() {
+  std::lock_guard lock(mu_);
+  return recorder_;
+}
+
+namespace {
+
+SafetyRecord safety_record(const Snapshot& s) {
+  SafetyRecord r;
+  r.driver_present = s.driver_present;
+  r.driver_hardware = s.driver_hardware;
+  r.state = s.safety_state;
+  r.fault = s.safety_fault;
+  r.trips = s.safety_trips;
+  r.limit_hits = s.limit_hits;
+  r.watchdog_bad_cycles = s.watchdog_bad_cycles;
+  return r;
+}
+
+}  // namespace
 
 bool ServerSession::post(const Command& c) {
   if (!runner_->post(c)) return false;
   std::lock_guard lock(mu_);
   if (c.type == CommandType::SetParams) {
     for (std::uint32_t i = 0; i < c.param_count; ++i) set_param(params_, fixed_view(c.params[i].key), c.params[i].value);
+    if (recorder_) recorder_->push_params(latest_.t_s, params_, "set_params");
   } else if (c.type == CommandType::Reset) {
     for (std::uint32_t i = 0; i < c.param_count; ++i)
       set_param(setup_params_, fixed_view(c.params[i].key), c.params[i].value);
     params_ = setup_params_;
     if (!fixed_view(c.scenario).empty()) scenario_now_ = std::string(fixed_view(c.scenario));
+    if (recorder_) recorder_->push_params(0.0, params_, "reset");
   }
   return true;
 }
@@ -100,14 +132,26 @@ std::vector<std::pair<std::uint64_t, Event>> ServerSession::pump() {
   while (runner_->rows().try_pop(row_.data())) {
     const auto out = window_.append();
     std::copy(row_.begin(), row_.end(), out.begin());
+    if (recorder_) recorder_->push_row(row_);
   }
   Event e;
   while (runner_->events().try_pop(e)) {
     fresh.emplace_back(++event_seq_, e);
     event_log_.emplace_back(event_seq_, e);
     if (event_log_.size() > event_log_size_) event_log_.pop_front();
+    if (recorder_) recorder_->push_event(e, event_seq_);
   }
   if (runner_->snapshots().update()) latest_ = runner_->snapshots().front();
+  if (recorder_) {
+    // The safety state on every change of state, fault or trips, and once a second with its counters.
+    const SafetyRecord now = safety_record(latest_);
+    if (recorded_safety_t_s_ < 0 || now.state != recorded_safety_.state || now.fault != recorded_safety_.fault ||
+        now.trips != recorded_safety_.trips || std::abs(latest_.t_s - recorded_safety_t_s_) >= 1.0) {
+      recorder_->push_safety(latest_.t_s, now);
+      recorded_safety_ = now;
+      recorded_safety_t_s_ = latest_.t_s;
+    }
+  }
   return fresh;
 }
 
@@ -198,6 +242,18 @@ json ServerSession::history(double seconds, std::size_t every) {
   return {{"columns", window_.columns()}, {"rows", rows}, {"every_ticks", every}, {"seconds", seconds}};
 }
 
+std::uint64_t ServerSession::rows_since(std::uint64_t seen, std::size_t every, std::vector<double>& out) {
+  std::lock_guard lock(mu_);
+  const std::uint64_t total = window_.total_rows(), first = total - window_.size();
+  every = std::max<std::size_t>(every, 1);
+  for (std::uint64_t g = std::max(seen, first); g < total; ++g) {
+    if (g % every != 0) continue;
+    const auto row = window_.row(static_cast<std::size_t>(g - first));
+    out.insert(out.end(), row.begin(), row.end());
+  }
+  return total;
+}
+
 json ServerSession::recent_events(std::size_t n) {
   std::lock_guard lock(mu_);
   json out = json::array();
@@ -234,7 +290,9 @@ std::vector<std::shared_ptr<WsSession>> ServerSession::clients() {
 std::size_t ServerSession::client_count() { return clients().size(); }
 
 SessionManager::SessionManager(std::shared_ptr<const Model> model, ManagerOptions options)
-    : model_(std::move(model)), options_(options) {}
+    : model_(std::move(model)), options_(options) {
+  if (!options_.recordings.data_dir.empty()) recordings_ = std::make_unique<RecordingStore>(options_.recordings);
+}
 
 SessionManager::~SessionManager() { stop_all(); }
 
@@ -310,6 +368,14 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
   std::string id = std::to_string(next_id_++);
   id.insert(0, 1, 's');
   auto session = std::make_shared<ServerSession>(id, model_, std::move(data), options_);
+  if (recordings_) {
+    SessionMcapInfo info;
+    info.scenario = scenario;
+    info.object = session->object_name;
+    info.scene_json = scene_json(*model_, object_index).dump();
+    info.physics = physics;
+    session->attach_recorder(recordings_->start(id, *model_, session->columns(), std::move(info)));
+  }
   sessions_[id] = session;
   return session;
 }

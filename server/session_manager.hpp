@@ -17,6 +17,7 @@
 #include "engine/driver/plugin.hpp"
 #include "engine/loop/runner.hpp"
 #include "server/json_codec.hpp"
+#include "server/recordings.hpp"
 
 namespace graspd::server {
 
@@ -36,6 +37,7 @@ struct ManagerOptions {
   std::size_t capacity_sessions = 0;  ///< paced sessions the machine holds (bench-rt --find-max); 0: unknown
   double loop_rate_hz = 1000.0;
   engine::DriverSpec driver;   ///< a robot's driver for physical sessions (one at a time); empty name: the simulation
+  RecordingOptions recordings;  ///< --data-dir: an MCAP recording per session (server/recordings.hpp)
 };
 
 /// Admission figures for `graspd serve`: the free-running step cost of a physical `lift` and a
@@ -89,6 +91,9 @@ class ServerSession {
   /// The last `seconds` of the recording, every `every`-th row (for hello).
   nlohmann::json history(double seconds, std::size_t every);
   nlohmann::json recent_events(std::size_t n);
+  /// Appends to `out` the window's rows written after the first `seen` rows ever, those whose
+  /// number is a multiple of `every`; returns the rows written so far (the next `seen`).
+  std::uint64_t rows_since(std::uint64_t seen, std::size_t every, std::vector<double>& out);
   const std::vector<std::string>& columns() const { return runner_->columns(); }
   engine::LoopTiming loop_timing() const { return runner_->timing(); }
   /// wall_ns of the loop's newest snapshot (not yet pumped), 0 before the first.
@@ -116,6 +121,9 @@ class ServerSession {
 
   static std::int64_t now_ns();
   void stop() { runner_->stop(); }
+  /// Feeds the session's on-disk recording from now on (rows, events, parameters, safety).
+  void attach_recorder(std::shared_ptr<engine::Recorder> recorder);
+  std::shared_ptr<engine::Recorder> recorder();
 
  private:
   std::unique_ptr<engine::SessionRunner> runner_;
@@ -130,6 +138,9 @@ class ServerSession {
   std::string scenario_now_;
   std::vector<std::weak_ptr<WsSession>> clients_;
   std::atomic<std::int64_t> last_activity_ns_;
+  std::shared_ptr<engine::Recorder> recorder_;  // guarded by mu_; null without --data-dir
+  engine::SafetyRecord recorded_safety_;
+  double recorded_safety_t_s_ = -1;
 };
 
 /// Thrown by create() when admission control refuses; `what()` says why.
@@ -156,10 +167,13 @@ class SessionManager {
   const engine::Model& model() const { return *model_; }
   const std::shared_ptr<const engine::Model>& model_ptr() const { return model_; }
   const ManagerOptions& options() const { return options_; }
+  /// The data folder's recordings; null without --data-dir.
+  RecordingStore* recordings() { return recordings_.get(); }
 
  private:
   std::shared_ptr<const engine::Model> model_;
   ManagerOptions options_;
+  std::unique_ptr<RecordingStore> recordings_;
   std::mutex mu_;
   std::map<std::string, std::shared_ptr<ServerSession>> sessions_;
   std::uint64_t next_id_ = 1;

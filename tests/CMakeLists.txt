@@ -23,6 +23,7 @@ foreach(part_dir ${GRASPD_TEST_PARTS})
   endif()
 endforeach()
 include(${CMAKE_CURRENT_SOURCE_DIR}/server.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/recording.cmake)
 
 # Test driver plugins (tests/engine/driver/plugins): a good one and two broken ones, in a folder
 # of their own that the driver tests configure as their plugin folder.
