@@ -156,9 +156,9 @@ json table_entity(const Model& model, std::uint64_t t_ns) {
   return e;
 }
 
-std::string channel_schema(std::uint32_t id, const std::vector<std::string>& columns) {
+std::string channel_schema(std::uint32_t id, const Model& model, const std::vector<std::string>& columns) {
   switch (id) {
-    case kState: return state_json_schema(columns);
+    case kState: return state_json_schema(model, columns);
     case kEvaluation: {
       json props = {{"t", {{"type", "number"}}}, {"eps_grasp", {{"type", "number"}}}, {"eps_contact", {{"type", "number"}}}};
       for (const char* n : kEvaluationNames) props[n] = {{"type", "number"}};
@@ -236,7 +236,7 @@ void FoxgloveSession::on_accept(beast::error_code ec) {
       {kState, "/graspd/state"}, {kEvaluation, "/graspd/evaluation"}, {kJoints, "/joint_states"},
       {kScene, "/scene"}, {kEvents, "/graspd/events"}};
   for (const auto& [id, topic] : topics) {
-    const std::string schema = channel_schema(id, session_->columns());
+    const std::string schema = channel_schema(id, *session_->model, session_->columns());
     const std::string name = json::parse(schema).value("title", "graspd");
     channels.push_back({{"id", id}, {"topic", topic}, {"encoding", "json"}, {"schemaName", name},
                         {"schema", schema}, {"schemaEncoding", "jsonschema"}});

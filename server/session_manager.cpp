@@ -374,7 +374,11 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
     info.object = session->object_name;
     info.scene_json = scene_json(*model_, object_index).dump();
     info.physics = physics;
-    session->attach_recorder(recordings_->start(id, *model_, session->columns(), std::move(info)));
+    try {
+      session->attach_recorder(recordings_->start(id, *model_, session->columns(), std::move(info)));
+    } catch (const std::exception& e) {  // a full or read-only disk: the session runs unrecorded
+      std::fprintf(stderr, "warning: session %s is not recorded: %s\n", id.c_str(), e.what());
+    }
   }
   sessions_[id] = session;
   return session;

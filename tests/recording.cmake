@@ -11,6 +11,8 @@ if(GRASPD_NODE)
 endif()
 
 # The Python client (clients/python) against a real graspd serve, with Debian's python3-websockets.
+# Debian's interpreter first (python3-websockets is installed for it), then any on PATH.
+find_program(GRASPD_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_program(GRASPD_PYTHON python3)
 if(GRASPD_PYTHON)
   add_test(NAME python_client

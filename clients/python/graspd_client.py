@@ -208,6 +208,7 @@ class Session:
         with self._cond:
             if op == "hello":
                 self.hello = m
+                self.events.extend(m.get("recent_events", []))
             elif op == "telemetry":
                 self.telemetry = m
             elif op == "event":
@@ -259,18 +260,22 @@ class Session:
         self._listeners.append(listener)
 
     def wait_for_event(self, event_type: str, timeout_s: float = 10.0, after_seq: int = 0) -> dict:
-        """The first event of `event_type` (touch, release, impulse, ...) with seq > after_seq."""
-        found: list = []
-
-        def seen() -> bool:
-            for e in self.events:
+        """The first event of `event_type` (touch, release, impulse, ...) with seq > after_seq: from
+        the subscription, the hello's recent events, or the session's log (an event can happen
+        before the subscription)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            with self._cond:
+                for e in self.events:
+                    if e.get("type") == event_type and e.get("seq", 0) > after_seq:
+                        return e
+            for e in self.inspect().get("recent_events", []):
                 if e.get("type") == event_type and e.get("seq", 0) > after_seq:
-                    found.append(e)
-                    return True
-            return False
-
-        self.wait_for(seen, timeout_s, f"a '{event_type}' event")
-        return found[0]
+                    return e
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(f"no '{event_type}' event within {timeout_s} s")
+            time.sleep(min(0.25, left))
 
     def latest(self, timeout_s: float = 5.0) -> dict:
         """The newest telemetry frame (subscribe to telemetry first)."""

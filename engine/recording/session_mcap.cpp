@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "engine/loop/recording_schema.hpp"
 #include "engine/recording/mcap_reader.hpp"
 
 namespace graspd::engine {
@@ -108,10 +109,19 @@ std::string scene_schema() {
 
 }  // namespace
 
-std::string state_json_schema(const std::vector<std::string>& columns) {
-  // Ordered: the properties keep the columns' order (graspd export writes them so).
+std::string state_json_schema(const Model& model, const std::vector<std::string>& columns) {
+  // Ordered: the properties keep the columns' order (graspd export writes them so). Units and
+  // descriptions from the recording schema (engine/loop/recording_schema.hpp).
+  std::map<std::string, ColumnSpec> specs;
+  for (ColumnSpec& c : recording_schema(model)) specs.emplace(c.name, std::move(c));
   nlohmann::ordered_json props = nlohmann::ordered_json::object();
-  for (const std::string& c : columns) props[c] = {{"type", {"number", "null"}}};
+  for (const std::string& c : columns) {
+    props[c] = {{"type", {"number", "null"}}};
+    if (const auto it = specs.find(c); it != specs.end()) {
+      props[c]["description"] = it->second.description;
+      props[c]["unit"] = it->second.unit;
+    }
+  }
   nlohmann::ordered_json s = {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
                               {"title", "graspd.State"},
                               {"description", "one 1 kHz tick of a graspd session: the recording's columns"},
@@ -133,7 +143,7 @@ SessionMcap::SessionMcap(const std::string& path, const Model& model, std::vecto
     field_prefix_.push_back((i ? "," : "{") + json(columns_[i]).dump() + ":");
     if (columns_[i] == "t") t_column_ = static_cast<int>(i);
   }
-  state_ = writer_.add_channel(writer_.add_schema("graspd.State", kJsonSchema, state_json_schema(columns_)),
+  state_ = writer_.add_channel(writer_.add_schema("graspd.State", kJsonSchema, state_json_schema(model, columns_)),
                                "/graspd/state", "json", {{"rate_hz", "1000"}});
   events_ = writer_.add_channel(writer_.add_schema("graspd.Event", kJsonSchema, events_schema()), "/graspd/events", "json");
   params_ = writer_.add_channel(writer_.add_schema("graspd.Params", kJsonSchema, params_schema()), "/graspd/params", "json");

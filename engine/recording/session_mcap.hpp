@@ -1,5 +1,5 @@
 // A graspd session as an MCAP file: JSON-encoded channels with JSON schemas.
-//   /graspd/state   one message per 1 kHz tick, its fields the recording's columns
+//   /graspd/state   one message per 1 kHz tick, its fields the recording schema's columns
 //   /graspd/events  every event of the session (touch, push, fault, ...)
 //   /graspd/params  every parameter at the start and after each change
 //   /graspd/scene   the hand and object description (the scene the web client gets)
@@ -77,8 +77,9 @@ class SessionMcap {
   std::string text_;  // scratch for one message
 };
 
-/// The JSON Schema of the state channel for `columns` (every field a number or null).
-std::string state_json_schema(const std::vector<std::string>& columns);
+/// The JSON Schema of the state channel for `columns` (every field a number or null, with its
+/// unit and description from the recording schema).
+std::string state_json_schema(const Model& model, const std::vector<std::string>& columns);
 
 /// Writes the state channel of an MCAP file (`graspd export`) as CSV: the columns of the schema,
 /// one row per message (rows of a file cut short: up to the last whole chunk). Returns the rows.

@@ -19,7 +19,8 @@ GRASPD = os.environ.get("GRASPD_BIN", os.path.join(SOURCE, "build", "server", "g
 
 
 def start_server(*extra):
-    proc = subprocess.Popen([GRASPD, "serve", "--host", "127.0.0.1", "--port", "0", *extra],
+    config = ["--config", os.environ["GRASPD_CONFIG"]] if os.environ.get("GRASPD_CONFIG") else []
+    proc = subprocess.Popen([GRASPD, "serve", "--host", "127.0.0.1", "--port", "0", *config, *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:

@@ -49,6 +49,10 @@ TEST(SessionMcap, RecordsEveryRowEventAndParameterOfARun) {
     EXPECT_EQ(c.schemas.at(ch->schema_id).encoding, "jsonschema");
   }
   const std::uint16_t state = find_channel(c, "/graspd/state")->id;
+  // The state schema carries the recording schema's units and descriptions.
+  const json state_schema = json::parse(c.schemas.at(find_channel(c, "/graspd/state")->schema_id).data);
+  EXPECT_EQ(state_schema.at("properties").at("t").at("unit"), "s");
+  EXPECT_FALSE(state_schema.at("properties").at("eps_contact").at("description").get<std::string>().empty());
   std::vector<json> states;
   for (const McapMessage& m : c.messages)
     if (m.channel_id == state) states.push_back(json::parse(m.data));
