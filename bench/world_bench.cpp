@@ -76,6 +76,6 @@ void BM_WorldStep(benchmark::State& state) {
   state.counters["bodies"] = f.world.body_count();
   if (!f.world.finite()) state.SkipWithError("the world blew up");
 }
-BENCHMARK(BM_WorldStep)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_WorldStep)->Unit(benchmark::kMicrosecond);  // repetitions: scripts/bench.sh
 
 }  // namespace
