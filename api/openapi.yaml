@@ -16,6 +16,13 @@ paths:
       operationId: health
       responses:
         '200': {description: The server is up., content: {application/json: {schema: {$ref: '#/components/schemas/Health'}}}}
+  /ready:
+    get:
+      operationId: ready
+      description: Readiness for a load balancer (Kubernetes readinessProbe) - 503 while a new physical session would be refused (full).
+      responses:
+        '200': {description: A new session fits., content: {application/json: {schema: {type: object, properties: {ready: {type: boolean}, sessions: {type: integer}}}}}}
+        '503': {description: Full; the body says why., content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
   /scenarios:
     get:
       operationId: listScenarios
@@ -114,7 +121,7 @@ components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
   parameters:
-    SessionId: {name: id, in: path, required: true, schema: {type: string, pattern: '^s[0-9]{1,12}$'}}
+    SessionId: {name: id, in: path, required: true, schema: {type: string, pattern: '^([A-Za-z0-9-]{1,63}-)?s[0-9]{1,12}$'}}
   responses:
     Error:
       description: An error.
@@ -200,7 +207,7 @@ components:
       type: object
       required: [id, scenario, object, physics, t_s, tick, paused, time_scale, clients, age_s, idle_s]
       properties:
-        id: {type: string, pattern: '^s[0-9]+$'}
+        id: {type: string, pattern: '^([A-Za-z0-9-]{1,63}-)?s[0-9]+$', description: 'with serve --instance NAME: NAME-s<number>'}
         scenario: {type: string}
         object: {type: string}
         physics: {enum: [ode, none]}

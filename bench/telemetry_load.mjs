@@ -3,7 +3,7 @@
 // of runs, measures each client's frame rate and the server's snapshot-to-socket-write time
 // (the session's publish_latency histogram, GET /sessions/{id}) and the frame age on arrival.
 // Prints a table and the medians over the runs; --json FILE writes every figure.
-//   node bench/telemetry_load.mjs [--clients 20] [--rate 60] [--seconds 5] [--runs 3] [--json out.json] [--realtime] [--realtime-io]
+//   node bench/telemetry_load.mjs [--clients 20] [--rate 60] [--seconds 5] [--runs 3] [--json out.json] [--no-realtime]
 // GRASPD_BIN selects the binary (default build/server/graspd). Needs tests/server's npm packages
 // (npm ci --prefix tests/server).
 import { writeFileSync } from 'node:fs';
@@ -27,9 +27,10 @@ const scenario = opt('scenario', 'lift'), physics = opt('physics', 'ode');
 const q = (sorted, p) => sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(p * sorted.length))] : NaN;
 const median = (xs) => q([...xs].sort((a, b) => a - b), 0.5);
 
-// --realtime: the loops run SCHED_FIFO (graspd serve --realtime; needs the privilege);
-// --realtime-io: the io threads too, below the loops (graspd serve --realtime-io).
-const server = await startServer(['--realtime', '--realtime-io'].filter((f) => args.includes(f)));
+// The default serve tries SCHED_FIFO for the loops and the io threads (below the loops) and
+// mlockall; --no-realtime passes on to serve: ordinary scheduling. (--realtime and
+// --realtime-io are the defaults now and pass on too.)
+const server = await startServer(['--realtime', '--realtime-io', '--no-realtime'].filter((f) => args.includes(f)));
 const results = [];
 try {
   for (let run = 0; run < runs; ++run) {

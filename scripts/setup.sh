@@ -12,6 +12,7 @@ PACKAGES=(
   nlohmann-json3-dev libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium  # the browser tests (tests/web) drive Debian's chromium with playwright-core
+  nginx-light  # tests/server/proxy.test.mjs: two serve instances behind a real reverse proxy (deploy/k8s)
 )
 
 cd "$(dirname "$0")/.."

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <iostream>
 #include <thread>
 
@@ -34,34 +35,49 @@ int scenario_object(const Model& model) {
 
 }  // namespace
 
-PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, const PacedRunOptions& o) {
-  PacedRunResult result;
-  result.options = o;
-  std::vector<std::unique_ptr<SessionRunner>> runners;
-  for (std::size_t i = 0; i < o.sessions; ++i) {
-    // The server's session: an hour long, a 64-row recording (the server keeps its own window).
-    const SessionSetup setup = make_setup(*model, o.scenario, model->defaults, scenario_object(*model), i + 1, 3600.0,
-                                          o.physics);
-    RunnerOptions ro;
-    ro.realtime = o.realtime;
-    if (o.stagger) ro.phase_s = ro.period_s * static_cast<double>(i) / static_cast<double>(o.sessions);
-    runners.push_back(std::make_unique<SessionRunner>(model, make_session(*model, setup, 64), ro));
-    if (o.paused) {
-      Command pause;
-      pause.type = CommandType::Pause;
-      runners.back()->post(pause);
-    }
+namespace {
+
+std::unique_ptr<SessionRunner> paced_session(const std::shared_ptr<const Model>& model, const PacedRunOptions& o,
+                                             std::size_t seed, const std::shared_ptr<LoopPool>& pool, bool paused) {
+  // The server's session: an hour long, a 64-row recording (the server keeps its own window).
+  const SessionSetup setup = make_setup(*model, o.scenario, model->defaults, scenario_object(*model), seed, 3600.0,
+                                        o.physics);
+  RunnerOptions ro;
+  ro.realtime = o.realtime;
+  ro.pool = pool;
+  auto runner = std::make_unique<SessionRunner>(model, make_session(*model, setup, 64), ro);
+  if (paused) {
+    Command pause;
+    pause.type = CommandType::Pause;
+    runner->post(pause);
   }
+  return runner;
+}
+
+PacedSessionFigures figures_of(const SessionRunner& r) {
+  const LoopTiming t = r.timing();
+  PacedSessionFigures f;
+  f.ticks = t.ticks;
+  f.missed_ticks = t.missed_ticks;
+  f.max_consecutive_missed = t.max_consecutive_missed;
+  const std::int64_t periods = t.ticks + r.lost_periods();  // lost periods count as missed ones
+  f.missed_share = periods > 0 ? static_cast<double>(t.missed_ticks) / static_cast<double>(periods) : 1.0;
+  f.lateness_p50_us = t.lateness_p50_s * 1e6;
+  f.lateness_p99_us = t.lateness_p99_s * 1e6;
+  f.lateness_max_us = t.lateness_max_s * 1e6;
+  f.cpu_share = r.loop_wall_s() > 0 ? r.loop_cpu_s() / r.loop_wall_s() : 0.0;
+  f.tick_cost_mean_us = t.tick_cost_mean_s * 1e6;
+  f.migrations = r.account.migrations.load();
+  f.worker = r.worker();
+  return f;
+}
+
+/// What the server's publisher does with every session (it ticks at 240 Hz), every 4 ms until `end`.
+void drain_until(std::vector<std::unique_ptr<SessionRunner>>& runners, Clock::time_point end) {
   std::vector<std::vector<double>> rows(runners.size());
   for (std::size_t i = 0; i < runners.size(); ++i) rows[i].resize(runners[i]->columns().size());
-
-  const double cpu0 = process_cpu_s();
-  const auto t0 = Clock::now();
-  for (auto& r : runners) r->start();
-  const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.duration_s));
   Event e;
   while (Clock::now() < end) {
-    // What the server's publisher does with every session (it ticks at 240 Hz).
     for (std::size_t i = 0; i < runners.size(); ++i) {
       while (runners[i]->rows().try_pop(rows[i].data())) {
       }
@@ -71,28 +87,65 @@ PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, con
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(4));
   }
+}
+
+}  // namespace
+
+bool judge_against_floor(std::vector<PacedSessionFigures>& sessions, double floor_missed_share) {
+  bool all = !sessions.empty();
+  for (auto& f : sessions) {
+    f.holds = f.ticks > 0 && f.missed_share <= floor_missed_share + kHoldMaxExtraMissedShare &&
+              f.max_consecutive_missed <= kHoldMaxMissedRun;
+    all = all && f.holds;
+  }
+  return all;
+}
+
+PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, const PacedRunOptions& o) {
+  PacedRunResult result;
+  result.options = o;
+  std::shared_ptr<LoopPool> pool;
+  if (!o.own_threads) {
+    PoolOptions po;
+    po.workers = o.workers;
+    po.realtime = o.realtime;
+    po.max_busy_share = std::numeric_limits<double>::infinity();  // bench-rt places every session it is asked for
+    pool = std::make_shared<LoopPool>(po);
+  }
+  std::vector<std::unique_ptr<SessionRunner>> runners;  // the stepping sessions, then the floor's
+  for (std::size_t i = 0; i < o.sessions; ++i) runners.push_back(paced_session(model, o, i + 1, pool, o.paused));
+  for (std::size_t i = 0; i < o.floor_sessions; ++i)
+    runners.push_back(paced_session(model, o, o.sessions + i + 1, nullptr, true));
+
+  const double cpu0 = process_cpu_s();
+  const auto t0 = Clock::now();
+  for (auto& r : runners) r->start();
+  drain_until(runners, t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.duration_s)));
+  if (pool)
+    for (const WorkerFigures& w : pool->figures()) result.worker_busy_share.push_back(w.busy_share);
+  std::vector<int> worker_of;  // before they stop (a stopped session is on no worker)
+  for (auto& r : runners) worker_of.push_back(r->worker());
   for (auto& r : runners) r->stop();
   result.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   result.process_cpu_cores = (process_cpu_s() - cpu0) / result.wall_s;
+  result.migrations = pool ? pool->migrations() : 0;
 
-  result.holds = !runners.empty();
-  for (const auto& r : runners) {
-    const LoopTiming t = r->timing();
-    PacedSessionFigures f;
-    f.ticks = t.ticks;
-    f.missed_ticks = t.missed_ticks;
-    f.max_consecutive_missed = t.max_consecutive_missed;
-    const std::int64_t periods = t.ticks + r->lost_periods();  // lost periods count as missed ones
-    f.missed_share = periods > 0 ? static_cast<double>(t.missed_ticks) / static_cast<double>(periods) : 1.0;
-    f.lateness_p50_us = t.lateness_p50_s * 1e6;
-    f.lateness_p99_us = t.lateness_p99_s * 1e6;
-    f.lateness_max_us = t.lateness_max_s * 1e6;
-    f.cpu_share = r->loop_wall_s() > 0 ? r->loop_cpu_s() / r->loop_wall_s() : 0.0;
-    f.tick_cost_mean_us = t.tick_cost_mean_s * 1e6;
-    f.holds = t.ticks > 0 && f.missed_share < kHoldMaxMissedShare && f.max_consecutive_missed <= kHoldMaxMissedRun;
-    result.holds = result.holds && f.holds;
-    result.sessions.push_back(f);
+  std::int64_t floor_missed = 0, floor_periods = 0;
+  for (std::size_t i = 0; i < runners.size(); ++i) {
+    PacedSessionFigures f = figures_of(*runners[i]);
+    f.worker = worker_of[i];
+    if (i < o.sessions) {
+      result.sessions.push_back(f);
+      continue;
+    }
+    result.floor.push_back(f);
+    floor_missed += f.missed_ticks;
+    floor_periods += f.ticks + runners[i]->lost_periods();
+    result.floor_max_consecutive_missed = std::max(result.floor_max_consecutive_missed, f.max_consecutive_missed);
   }
+  result.floor_missed_share =
+      floor_periods > 0 ? static_cast<double>(floor_missed) / static_cast<double>(floor_periods) : 0.0;
+  result.holds = judge_against_floor(result.sessions, result.floor_missed_share);
   return result;
 }
 
@@ -136,23 +189,34 @@ CapacityResult find_capacity(const std::shared_ptr<const Model>& model, PacedRun
   });
 }
 
+json to_json(const PacedSessionFigures& f) {
+  return {{"ticks", f.ticks},
+          {"missed_ticks", f.missed_ticks},
+          {"missed_share", f.missed_share},
+          {"max_consecutive_missed", f.max_consecutive_missed},
+          {"lateness_p50_us", f.lateness_p50_us},
+          {"lateness_p99_us", f.lateness_p99_us},
+          {"lateness_max_us", f.lateness_max_us},
+          {"cpu_share", f.cpu_share},
+          {"tick_cost_mean_us", f.tick_cost_mean_us},
+          {"migrations", f.migrations},
+          {"worker", f.worker},
+          {"holds", f.holds}};
+}
+
 json to_json(const PacedRunResult& r) {
-  json sessions = json::array();
-  for (const auto& f : r.sessions)
-    sessions.push_back({{"ticks", f.ticks},
-                        {"missed_ticks", f.missed_ticks},
-                        {"missed_share", f.missed_share},
-                        {"max_consecutive_missed", f.max_consecutive_missed},
-                        {"lateness_p50_us", f.lateness_p50_us},
-                        {"lateness_p99_us", f.lateness_p99_us},
-                        {"lateness_max_us", f.lateness_max_us},
-                        {"cpu_share", f.cpu_share},
-                        {"tick_cost_mean_us", f.tick_cost_mean_us},
-                        {"holds", f.holds}});
+  json sessions = json::array(), floor = json::array();
+  for (const auto& f : r.sessions) sessions.push_back(to_json(f));
+  for (const auto& f : r.floor) floor.push_back(to_json(f));
   return {{"sessions", r.options.sessions}, {"duration_s", r.options.duration_s},
           {"scenario", r.options.scenario},  {"physics", r.options.physics ? "ode" : "none"},
           {"realtime", r.options.realtime},  {"paused", r.options.paused}, {"wall_s", r.wall_s},
+          {"runner", r.options.own_threads ? "thread per session" : "pool"},
+          {"workers", r.worker_busy_share.size()}, {"worker_busy_share", r.worker_busy_share},
+          {"migrations", r.migrations},
           {"process_cpu_cores", r.process_cpu_cores}, {"holds", r.holds},
+          {"floor", {{"sessions", r.options.floor_sessions}, {"missed_share", r.floor_missed_share},
+                     {"max_consecutive_missed", r.floor_max_consecutive_missed}, {"per_session", floor}}},
           {"per_session", sessions}};
 }
 
@@ -161,7 +225,7 @@ json to_json(const CapacityResult& r) {
   for (const auto& t : r.trials) trials.push_back(to_json(t));
   return {{"max_sessions", r.max_sessions},
           {"attempts_per_size", r.attempts},
-          {"criterion", {{"max_missed_share", kHoldMaxMissedShare}, {"max_consecutive_missed", kHoldMaxMissedRun}}},
+          {"criterion", {{"max_missed_share_over_floor", kHoldMaxExtraMissedShare}, {"max_consecutive_missed", kHoldMaxMissedRun}}},
           {"trials", trials}};
 }
 
@@ -183,19 +247,29 @@ double measure_tick_cost_s(const Model& model, const std::string& scenario, bool
 
 namespace {
 
+void print_session(const char* label, std::size_t i, const PacedSessionFigures& f, bool judged) {
+  std::printf("  %-2s%-3zu %8lld %8lld %8.3f %6lld %8.1fus %8.1fus %8.1fus %6.1f %9.1f %3d%s\n", label, i + 1,
+              static_cast<long long>(f.ticks), static_cast<long long>(f.missed_ticks), f.missed_share * 100,
+              static_cast<long long>(f.max_consecutive_missed), f.lateness_p50_us, f.lateness_p99_us, f.lateness_max_us,
+              f.cpu_share * 100, f.tick_cost_mean_us, f.worker, judged && !f.holds ? "  <- misses" : "");
+}
+
 void print_run(const PacedRunResult& r) {
-  std::printf("%zu session(s), %s%s%s, %.1f s: %s (process %.2f cores)\n", r.options.sessions, r.options.scenario.c_str(),
-              r.options.physics ? " (physics ode)" : "", r.options.paused ? ", paused" : "", r.wall_s, r.holds ? "holds" : "does NOT hold",
+  std::printf("%zu session(s), %s%s%s, %.1f s, %s: %s (process %.2f cores)\n", r.options.sessions,
+              r.options.scenario.c_str(), r.options.physics ? " (physics ode)" : "", r.options.paused ? ", paused" : "",
+              r.wall_s, r.options.own_threads ? "a thread per session" : "pool", r.holds ? "holds" : "does NOT hold",
               r.process_cpu_cores);
-  std::printf("  %-3s %8s %8s %8s %6s %10s %10s %10s %6s %9s\n", "#", "ticks", "missed", "share%", "run", "late p50",
-              "late p99", "late max", "cpu%", "tick us");
-  for (std::size_t i = 0; i < r.sessions.size(); ++i) {
-    const auto& f = r.sessions[i];
-    std::printf("  %-3zu %8lld %8lld %8.3f %6lld %8.1fus %8.1fus %8.1fus %6.1f %9.1f%s\n", i + 1,
-                static_cast<long long>(f.ticks), static_cast<long long>(f.missed_ticks), f.missed_share * 100,
-                static_cast<long long>(f.max_consecutive_missed), f.lateness_p50_us, f.lateness_p99_us,
-                f.lateness_max_us, f.cpu_share * 100, f.tick_cost_mean_us, f.holds ? "" : "  <- misses");
+  std::printf("  floor: %zu paused loop(s) on threads of their own miss %.3f%% (longest run %lld)",
+              r.floor.size(), r.floor_missed_share * 100, static_cast<long long>(r.floor_max_consecutive_missed));
+  if (!r.worker_busy_share.empty()) {
+    std::printf("; %zu workers busy", r.worker_busy_share.size());
+    for (double b : r.worker_busy_share) std::printf(" %.0f%%", b * 100);
+    std::printf(", %lld migrations", static_cast<long long>(r.migrations));
   }
+  std::printf("\n  %-5s %8s %8s %8s %6s %10s %10s %10s %6s %9s %3s\n", "#", "ticks", "missed", "share%", "run",
+              "late p50", "late p99", "late max", "cpu%", "tick us", "wkr");
+  for (std::size_t i = 0; i < r.sessions.size(); ++i) print_session("", i, r.sessions[i], true);
+  for (std::size_t i = 0; i < r.floor.size(); ++i) print_session("f", i, r.floor[i], false);
   std::fflush(stdout);
 }
 
@@ -203,8 +277,9 @@ void print_run(const PacedRunResult& r) {
 
 int bench_rt(const std::shared_ptr<const Model>& model, const BenchRtCommand& c) {
   const double cost = measure_tick_cost_s(*model, c.run.scenario, c.run.physics, 500, 1000);
-  std::printf("bench-rt: free-running %s step %.1f us (thread CPU time); criterion: < %.1f%% missed ticks and runs of at most %lld\n",
-              c.run.scenario.c_str(), cost * 1e6, kHoldMaxMissedShare * 100, static_cast<long long>(kHoldMaxMissedRun));
+  std::printf("bench-rt: free-running %s step %.1f us (thread CPU time); a size holds when every stepping session "
+              "misses at most %.1f percentage points more than the floor and never more than %lld in a row\n",
+              c.run.scenario.c_str(), cost * 1e6, kHoldMaxExtraMissedShare * 100, static_cast<long long>(kHoldMaxMissedRun));
   json out;
   if (c.find_max) {
     const CapacityResult cap = find_capacity(model, c.run, c.max_limit, c.attempts, print_run);

@@ -1,7 +1,8 @@
-// The real-time report (`graspd bench-rt`): N paced 1 kHz sessions side by side on the runner
-// the server uses, their missed ticks, lateness and CPU share, and the largest N this machine
-// holds. Also the free-running per-tick cost that `graspd serve` measures at startup for its
-// admission control.
+// The real-time report (`graspd bench-rt`): N paced 1 kHz sessions side by side on the loop pool
+// the server uses, beside paused loops on threads of their own (the host's floor: what a loop
+// that does nothing misses here, in the same run), their missed ticks, lateness and CPU share,
+// and the largest N this machine holds, judged against that floor. Also the free-running
+// per-tick cost that `graspd serve` measures at startup for its admission control.
 #pragma once
 
 #include <functional>
@@ -14,8 +15,9 @@
 
 namespace graspd::server {
 
-/// A session holds real time when it misses under this share of its ticks ...
-inline constexpr double kHoldMaxMissedShare = 0.002;
+/// A session holds real time when it misses at most this share of its ticks more than the
+/// host's floor measured in the same run (0.1 percentage points) ...
+inline constexpr double kHoldMaxExtraMissedShare = 0.001;
 /// ... and never misses more than this many ticks in a row.
 inline constexpr std::int64_t kHoldMaxMissedRun = 5;
 
@@ -24,27 +26,41 @@ struct PacedRunOptions {
   double duration_s = 10.0;
   std::string scenario = "lift";
   bool physics = true;
-  bool realtime = false;  ///< SCHED_FIFO and mlockall for the loops (as serve --realtime)
-  bool stagger = true;    ///< spread the sessions' deadlines over the period
-  bool paused = false;    ///< the sessions stay paused: the paced loops and their publication only (the host's floor)
+  bool realtime = true;   ///< SCHED_FIFO and mlockall for the loops (as serve, unless --no-realtime)
+  bool paused = false;    ///< the stepping sessions stay paused too: the paced loops and their publication only
+  std::size_t floor_sessions = 2;  ///< paused sessions, each on a thread of its own: the host's floor
+  std::size_t workers = 0;         ///< the stepping sessions' pool: 0 one worker per core
+  bool own_threads = false;        ///< a thread per stepping session instead of the pool (the old runner)
 };
 
 struct PacedSessionFigures {
   std::int64_t ticks = 0, missed_ticks = 0, max_consecutive_missed = 0;
   double missed_share = 0;
   double lateness_p50_us = 0, lateness_p99_us = 0, lateness_max_us = 0;
-  double cpu_share = 0;           ///< the loop thread's CPU time / wall time (share of one core)
+  double cpu_share = 0;           ///< the worker's CPU time in this session's ticks / wall time (share of one core)
   double tick_cost_mean_us = 0;   ///< mean wall time of one session step
-  bool holds = false;             ///< under kHoldMaxMissedShare and runs of at most kHoldMaxMissedRun
+  std::int64_t migrations = 0;    ///< moves to another worker
+  int worker = -1;                ///< the worker it ended on
+  bool holds = false;             ///< within kHoldMaxExtraMissedShare of the floor and runs of at most kHoldMaxMissedRun
 };
 
 struct PacedRunResult {
   PacedRunOptions options;
-  std::vector<PacedSessionFigures> sessions;
+  std::vector<PacedSessionFigures> sessions;  ///< the stepping ones
+  std::vector<PacedSessionFigures> floor;     ///< the paused loops on threads of their own
+  double floor_missed_share = 0;              ///< all floor loops' missed periods / their periods
+  std::int64_t floor_max_consecutive_missed = 0;
+  std::vector<double> worker_busy_share;      ///< the pool's workers, over their last window
+  std::int64_t migrations = 0;
   double wall_s = 0;
   double process_cpu_cores = 0;  ///< the whole process's CPU time / wall time (cores busy)
-  bool holds = false;            ///< every session holds
+  bool holds = false;            ///< every stepping session holds
 };
+
+/// Judges the stepping sessions against the floor: sets each one's `holds` (missed share at
+/// most floor + kHoldMaxExtraMissedShare, no run over kHoldMaxMissedRun) and returns whether
+/// all hold (false for none).
+bool judge_against_floor(std::vector<PacedSessionFigures>& sessions, double floor_missed_share);
 
 /// Runs `options.sessions` paced sessions for `options.duration_s` of wall time; the calling
 /// thread drains their rows, events and snapshots every 4 ms as the server's publisher does.

@@ -1,6 +1,7 @@
 // graspd: the command line. `run` drives a session headless; `params` and `scenarios` list
 // what can be set and run. (`serve` joins when the server exists.)
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -25,6 +26,7 @@ struct RunOptions {
   std::string scenario = "fig12";
   std::string physics = "ode";
   bool realtime = false;
+  bool no_realtime = false;  ///< --no-realtime: a paced run keeps ordinary scheduling
   double duration_s = 6.0;
   std::string csv_path, summary_path, object, config;
   std::uint64_t seed = 1;
@@ -89,7 +91,9 @@ int run(const RunOptions& o) {
   if (realtime_run) {
     // Paced at 1 kHz on absolute deadlines by the same runner the server uses.
     const auto ticks = static_cast<std::int64_t>(std::llround(o.duration_s / params.dt_s));
-    runner = std::make_unique<SessionRunner>(model, std::move(session));
+    RunnerOptions ro;
+    ro.realtime = !o.no_realtime;  // SCHED_FIFO and mlockall are tried; a failure is one warning
+    runner = std::make_unique<SessionRunner>(model, std::move(session), ro);
     runner->start();
     while (runner->timing().ticks < ticks) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     runner->stop();
@@ -184,7 +188,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--scenario", o.scenario, "scenario name (graspd scenarios)")->capture_default_str();
   run_cmd->add_option("--physics", o.physics, "ode: the physical world; none: the hand follows the plan exactly, the object a script")
       ->capture_default_str();
-  run_cmd->add_flag("--realtime", o.realtime, "pace the loop at 1 kHz on absolute deadlines and report missed ticks and lateness");
+  run_cmd->add_flag("--realtime", o.realtime,
+                    "pace the loop at 1 kHz on absolute deadlines and report missed ticks and lateness (tries SCHED_FIFO and mlockall)");
+  run_cmd->add_flag("--no-realtime", o.no_realtime, "a paced run keeps ordinary scheduling (no SCHED_FIFO, no mlockall)");
   run_cmd->add_option("--duration", o.duration_s, "simulated time (s)")->capture_default_str();
   run_cmd->add_option("--csv", o.csv_path, "write the telemetry, one row per 1 ms step");
   run_cmd->add_option("--summary", o.summary_path, "write the summary JSON");
@@ -219,10 +225,32 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--recording-window", serve_o.config.manager.recording_window_s,
                         "seconds of 1 kHz telemetry kept per session")
       ->capture_default_str();
-  serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
+  // As ros2_control: real-time scheduling and memory locking are tried by default (a failure is a
+  // warning): the loops SCHED_FIFO 80, the io threads (publisher, sockets) SCHED_FIFO 10 below them.
+  serve_o.config.manager.realtime = true;
+  serve_o.config.io_realtime_priority = 10;
+  serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops (the default)");
+  serve_cmd->add_flag_function(
+      "--no-realtime",
+      [&serve_o](std::int64_t) {
+        serve_o.config.manager.realtime = false;
+        serve_o.config.io_realtime_priority = 0;
+      },
+      "the loops and io threads keep ordinary scheduling (no SCHED_FIFO, no mlockall)");
+  serve_cmd->add_option("--workers", serve_o.config.manager.workers,
+                        "loop worker threads that step the sessions (0: one per core)")
+      ->capture_default_str()->check(CLI::Range(0, 256));
+  serve_cmd->add_option("--instance", serve_o.config.manager.instance,
+                        "this instance's name, prefixed to its session ids (NAME-s1) for a proxy to route by")
+      ->check([](const std::string& v) {
+        if (v.size() > 63) return std::string("at most 63 characters (a DNS label, as a pod name)");
+        for (char ch : v)
+          if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-') return std::string("letters, digits and - only");
+        return std::string();
+      });
   serve_cmd->add_flag_function(
       "--realtime-io", [&serve_o](std::int64_t) { serve_o.config.io_realtime_priority = 10; },
-      "also run the io threads (publisher, sockets) SCHED_FIFO, at priority 10 below the loops' 80");
+      "run the io threads (publisher, sockets) SCHED_FIFO, at priority 10 below the loops' 80 (the default)");
   serve_cmd->add_option("--capacity", serve_o.capacity_file,
                         "a `graspd bench-rt --find-max --json FILE` result: admit at most its max_sessions")
       ->check(CLI::ExistingFile);
@@ -237,7 +265,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.5, 3600.0));
   bench_cmd->add_option("--scenario", bench_o.run.scenario, "lift or hold (any scenario works)")->capture_default_str();
   bench_cmd->add_flag("--find-max", bench_o.find_max,
-                      "search the largest N with < 0.2% missed ticks and no run of more than 5 in every session");
+                      "search the largest N whose sessions miss at most 0.1 percentage points more than the floor and never more than 5 in a row");
   bench_cmd->add_option("--max", bench_o.max_limit, "largest N --find-max tries")->capture_default_str()
       ->check(CLI::Range(1, 256));
   bench_cmd->add_option("--attempts", bench_o.attempts,
@@ -245,7 +273,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(1, 10));
   bench_cmd->add_flag("--paused", bench_o.run.paused,
                       "keep the sessions paused: the paced loops and their snapshots only, what the host alone allows");
-  bench_cmd->add_flag("--realtime", bench_o.run.realtime, "try SCHED_FIFO and mlockall for the loops");
+  bench_cmd->add_flag("--realtime", bench_o.run.realtime, "try SCHED_FIFO and mlockall for the loops (the default)");
+  bench_cmd->add_flag_function(
+      "--no-realtime", [&bench_o](std::int64_t) { bench_o.run.realtime = false; }, "ordinary scheduling for the loops");
+  bench_cmd->add_option("--floor", bench_o.run.floor_sessions,
+                        "paused loops on threads of their own beside the stepping sessions: the host's floor")
+      ->capture_default_str()->check(CLI::Range(0, 16));
+  bench_cmd->add_option("--workers", bench_o.run.workers, "loop worker threads of the pool (0: one per core)")
+      ->capture_default_str()->check(CLI::Range(0, 256));
+  bench_cmd->add_flag("--threads", bench_o.run.own_threads, "a thread per session instead of the pool (the old runner)");
   bench_cmd->add_option("--json", bench_o.json_path, "write the figures as JSON ('-': stdout)");
   bench_cmd->add_option("--config", bench_config, "scene configuration (default: assets/config/default.json)");
   std::string serve_driver, serve_driver_config;

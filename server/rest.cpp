@@ -121,6 +121,12 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
                           {"connections", ctx.connections.load()},
                           {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.started).count()}});
   }
+  if (p == "/ready") {  // readiness for a load balancer: 503 when a new physical session would be refused
+    if (method != http::verb::get) return error_response(req, 405, "method_not_allowed", "use GET");
+    const std::string why = mgr.refusal(true);
+    return why.empty() ? json_response(req, 200, {{"ready", true}, {"sessions", mgr.list().size()}})
+                       : error_response(req, 503, "capacity", why);
+  }
   if (p == "/scenarios") {
     if (method != http::verb::get) return error_response(req, 405, "method_not_allowed", "use GET");
     json list = json::array();
@@ -220,8 +226,9 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
   std::smatch m;
   if (std::regex_match(p, m, session_re)) {
     const std::string id = m[1].str(), sub = m[2].str();
-    static const std::regex id_re("^s[0-9]{1,12}$");
-    if (!std::regex_match(id, id_re)) return error_response(req, 400, "bad_id", "'" + id.substr(0, 40) + "' is not a session id (s<number>)");
+    static const std::regex id_re("^([A-Za-z0-9-]{1,63}-)?s[0-9]{1,12}$");  // serve --instance NAME: NAME-s1
+    if (!std::regex_match(id, id_re))
+      return error_response(req, 400, "bad_id", "'" + id.substr(0, 40) + "' is not a session id (s<number>, or INSTANCE-s<number>)");
     auto s = mgr.find(id);
     if (!s) return error_response(req, 404, "unknown_session", "session '" + id + "' does not exist");
     s->touch();

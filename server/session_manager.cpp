@@ -64,6 +64,8 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
   row_.resize(window_.column_count());
   RunnerOptions ro;
   ro.realtime = options.realtime;
+  ro.pool = options.pool;
+  ro.expected_cost_s = physics ? options.physics_tick_cost_s : options.kinematic_tick_cost_s;
   runner_ = std::make_unique<SessionRunner>(model, std::move(data), ro);
   runner_->start();
 }
@@ -234,7 +236,16 @@ std::vector<std::shared_ptr<WsSession>> ServerSession::clients() {
 std::size_t ServerSession::client_count() { return clients().size(); }
 
 SessionManager::SessionManager(std::shared_ptr<const Model> model, ManagerOptions options)
-    : model_(std::move(model)), options_(options) {}
+    : model_(std::move(model)), options_(std::move(options)) {
+  if (!options_.pool) {
+    PoolOptions po;
+    po.workers = options_.workers;
+    po.period_s = 1.0 / options_.loop_rate_hz;
+    po.realtime = options_.realtime;
+    po.max_busy_share = options_.max_cpu_load;
+    options_.pool = std::make_shared<LoopPool>(po);
+  }
+}
 
 SessionManager::~SessionManager() { stop_all(); }
 
@@ -244,50 +255,8 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
   if (object_index < 0) throw std::invalid_argument("object '" + object + "' does not exist in the scene");
   {
     std::lock_guard lock(mu_);
-    if (sessions_.size() >= options_.max_sessions)
-      throw AdmissionError("the server runs " + std::to_string(sessions_.size()) + " sessions, the maximum (--max-sessions " +
-                           std::to_string(options_.max_sessions) + "); delete one first");
-    if (options_.capacity_sessions > 0 && sessions_.size() >= options_.capacity_sessions)
-      throw AdmissionError("the machine cannot run another session in real time: it holds " +
-                           std::to_string(options_.capacity_sessions) +
-                           " paced sessions with < 0.2% missed ticks (graspd bench-rt --find-max)");
-    // Measured capacity: the loops' CPU share (each loop thread's measured CPU time over its wall
-    // time, or the startup step cost until it has run 0.2 s; CPU time, not the step's wall time,
-    // which also counts the time other processes held the core) and their missed ticks.
-    const double cores = std::max(1u, std::thread::hardware_concurrency());
-    const double startup_cost = physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s;
-    double load = 0, worst_miss = 0, cost = startup_cost;
-    std::string worst;
-    for (const auto& [id, s] : sessions_) {
-      const LoopTiming t = s->loop_timing();
-      const double share = s->loop_cpu_share();
-      const double own = share > 0 ? share / options_.loop_rate_hz
-                                   : std::max(s->tick_cost_mean_s(), s->physics ? options_.physics_tick_cost_s
-                                                                                : options_.kinematic_tick_cost_s);
-      if (startup_cost <= 0) cost = std::max(cost, own);
-      load += own * options_.loop_rate_hz;
-      if (t.ticks >= 2000) {
-        const double miss = static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks);
-        if (miss > worst_miss) worst_miss = miss, worst = id;
-      }
-    }
-    const double new_load = (load + cost * options_.loop_rate_hz) / cores;
-    if (!sessions_.empty() && new_load > options_.max_cpu_load) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the machine cannot run another session in real time: the loops would take %.0f%% of %g cores "
-                    "(limit %.0f%%)",
-                    new_load * 100, cores, options_.max_cpu_load * 100);
-      throw AdmissionError(buf);
-    }
-    if (worst_miss > 0.02) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the machine cannot run another session in real time: session %s already misses %.1f%% of its "
-                    "1 kHz ticks",
-                    worst.c_str(), worst_miss * 100);
-      throw AdmissionError(buf);
-    }
+    const std::string why = refusal_locked(physics);
+    if (!why.empty()) throw AdmissionError(why);
   }
   const SessionSetup setup = make_setup(*model_, scenario, params, object_index, 1, 3600.0, physics);
   std::unique_ptr<SessionData> data;
@@ -309,9 +278,57 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
   std::lock_guard lock(mu_);
   std::string id = std::to_string(next_id_++);
   id.insert(0, 1, 's');
+  if (!options_.instance.empty()) id.insert(0, options_.instance + "-");
   auto session = std::make_shared<ServerSession>(id, model_, std::move(data), options_);
   sessions_[id] = session;
   return session;
+}
+
+std::string SessionManager::refusal(bool physics) {
+  std::lock_guard lock(mu_);
+  return refusal_locked(physics);
+}
+
+std::string SessionManager::refusal_locked(bool physics) {
+  if (sessions_.size() >= options_.max_sessions)
+    return "the server runs " + std::to_string(sessions_.size()) + " sessions, the maximum (--max-sessions " +
+           std::to_string(options_.max_sessions) + "); delete one first";
+  if (options_.capacity_sessions > 0 && sessions_.size() >= options_.capacity_sessions)
+    return "the machine cannot run another session in real time: it holds " + std::to_string(options_.capacity_sessions) +
+           " paced sessions (graspd bench-rt --find-max)";
+  // Measured capacity: the loop workers' busy share (each worker thread's CPU time over its wall
+  // time, plus the startup step cost of sessions it has not measured yet; CPU time, not wall
+  // time, which also counts the time other processes held the core), and the missed ticks.
+  double cost = physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s;
+  double worst_miss = 0;
+  std::string worst;
+  for (const auto& [id, s] : sessions_) {
+    if (cost <= 0) cost = std::max(cost, s->tick_cost_mean_s());
+    const LoopTiming t = s->loop_timing();
+    if (t.ticks >= 2000) {
+      const double miss = static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks);
+      if (miss > worst_miss) worst_miss = miss, worst = id;
+    }
+  }
+  char buf[320];
+  if (!sessions_.empty() && options_.pool->place(cost) < 0) {
+    std::string shares;
+    for (const WorkerFigures& w : options_.pool->figures())
+      shares += (shares.empty() ? "" : ", ") + std::to_string(static_cast<int>(std::lround(w.expected_share * 100))) + "%";
+    std::snprintf(buf, sizeof buf,
+                  "the machine cannot run another session in real time: every loop worker would be over %.0f%% busy "
+                  "(now %s; a session takes %.0f us a tick)",
+                  options_.max_cpu_load * 100, shares.c_str(), cost * 1e6);
+    return buf;
+  }
+  if (worst_miss > 0.02) {
+    std::snprintf(buf, sizeof buf,
+                  "the machine cannot run another session in real time: session %s already misses %.1f%% of its "
+                  "1 kHz ticks",
+                  worst.c_str(), worst_miss * 100);
+    return buf;
+  }
+  return "";
 }
 
 std::shared_ptr<ServerSession> SessionManager::find(const std::string& id) {
@@ -375,9 +392,10 @@ void configure_admission(const Model& model, const std::string& capacity_file, M
       throw std::runtime_error(capacity_file + ": no max_sessions (write it with graspd bench-rt --find-max --json)");
     options.capacity_sessions = j["max_sessions"].get<std::size_t>();
   }
-  const double cores = std::max(1u, std::thread::hardware_concurrency());
-  std::printf("graspd serve: admission: step %.1f us (physics lift), %.1f us (kinematic), %g cores at most %.0f%% busy",
-              options.physics_tick_cost_s * 1e6, options.kinematic_tick_cost_s * 1e6, cores, options.max_cpu_load * 100);
+  const double workers = options.workers > 0 ? static_cast<double>(options.workers)
+                                             : std::max(1u, std::thread::hardware_concurrency());
+  std::printf("graspd serve: admission: step %.1f us (physics lift), %.1f us (kinematic), %g loop workers each at most %.0f%% busy",
+              options.physics_tick_cost_s * 1e6, options.kinematic_tick_cost_s * 1e6, workers, options.max_cpu_load * 100);
   if (options.capacity_sessions > 0) std::printf(", at most %zu paced sessions (%s)", options.capacity_sessions, capacity_file.c_str());
   std::printf("\n");
   std::fflush(stdout);

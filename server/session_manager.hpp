@@ -35,6 +35,9 @@ struct ManagerOptions {
   double physics_tick_cost_s = 0, kinematic_tick_cost_s = 0;
   std::size_t capacity_sessions = 0;  ///< paced sessions the machine holds (bench-rt --find-max); 0: unknown
   double loop_rate_hz = 1000.0;
+  std::size_t workers = 0;     ///< loop worker threads stepping the sessions (0: one per core)
+  std::string instance;        ///< prefixed to session ids (NAME-s1) so that a proxy can route by it
+  std::shared_ptr<engine::LoopPool> pool;  ///< the loop workers; made by SessionManager when null
   engine::DriverSpec driver;   ///< a robot's driver for physical sessions (one at a time); empty name: the simulation
 };
 
@@ -156,11 +159,14 @@ class SessionManager {
   const engine::Model& model() const { return *model_; }
   const std::shared_ptr<const engine::Model>& model_ptr() const { return model_; }
   const ManagerOptions& options() const { return options_; }
+  /// Why a new session would be refused now ("" when one fits): readiness for a load balancer.
+  std::string refusal(bool physics);
 
  private:
   std::shared_ptr<const engine::Model> model_;
   ManagerOptions options_;
   std::mutex mu_;
+  std::string refusal_locked(bool physics);  // mu_ held
   std::map<std::string, std::shared_ptr<ServerSession>> sessions_;
   std::uint64_t next_id_ = 1;
 };

@@ -47,5 +47,30 @@ TEST(BenchRtCapacity, AnotherAttemptGetsPastOneStalledRun) {
   for (const auto& [n, runs] : twice) EXPECT_EQ(runs, 2) << "size " << n;
 }
 
+PacedSessionFigures session(double missed_share, std::int64_t run) {
+  PacedSessionFigures f;
+  f.ticks = 10000;
+  f.missed_share = missed_share;
+  f.max_consecutive_missed = run;
+  return f;
+}
+
+// A size is judged by the difference to the host's floor measured in the same run: at most 0.1
+// percentage points more missed ticks than the paused loops, and never more than 5 in a row.
+TEST(BenchRtJudge, AgainstTheFloorOfTheSameRun) {
+  std::vector<PacedSessionFigures> s{session(0.0108, 2), session(0.0105, 5)};
+  EXPECT_TRUE(judge_against_floor(s, 0.0100)) << "1.08% and 1.05% beside a floor of 1.0%";
+  EXPECT_TRUE(s[0].holds && s[1].holds);
+  s.push_back(session(0.0112, 1));
+  EXPECT_FALSE(judge_against_floor(s, 0.0100)) << "1.12% is 0.12 points over the floor";
+  EXPECT_FALSE(s[2].holds);
+  EXPECT_TRUE(s[0].holds);
+  EXPECT_TRUE(judge_against_floor(s, 0.0105)) << "a worse floor lets the same sessions hold";
+  std::vector<PacedSessionFigures> run{session(0.0, 6)};
+  EXPECT_FALSE(judge_against_floor(run, 0.05)) << "a run of 6 missed ticks fails whatever the floor";
+  std::vector<PacedSessionFigures> none;
+  EXPECT_FALSE(judge_against_floor(none, 0.0)) << "no session: nothing held";
+}
+
 }  // namespace
 }  // namespace graspd::server

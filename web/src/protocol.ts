@@ -366,7 +366,7 @@ export const commands = {
 
 // --- session id, URLs -----------------------------------------------------------------------
 
-const sessionIdPattern = /^s[0-9]{1,12}$/;
+const sessionIdPattern = /^([A-Za-z0-9-]{1,63}-)?s[0-9]{1,12}$/;  // serve --instance NAME: NAME-s3
 
 /// The session id named by the page's query (`?session=s3`), or null when absent or malformed.
 export function sessionIdFromSearch(search: string): string | null {
