@@ -407,7 +407,10 @@ struct World::Impl {
       body.primary_T_body = Pose::from_translation(com);
       body.id = dBodyCreate(world);
       set_mass(body.id, mass, regularised(inertia));
-      if (body.kinematic) dBodySetKinematic(body.id);
+      if (body.kinematic) {
+        dBodySetKinematic(body.id);
+        dBodyDisable(body.id);  // fixed in the world: not an island of its own each step (see step)
+      }
     }
     body_T_link.resize(n_links);
     for (int l = 0; l < n_links; ++l) body_T_link[l] = bodies[body_of_link[l]].primary_T_body.inverse() * primary_T_link[l];
@@ -693,6 +696,10 @@ struct World::Impl {
     // stepped at the same time on other threads interleave their draws: race-free, since ODE
     // updates the seed atomically, but then not bit-reproducible.)
     dRandSetSeed(solver_seed);
+    // The fixed root stays disabled, so that dWorldQuickStep does not step it as an island of
+    // its own (it did: 2.5 islands a step in a lift, one of them the root alone). A contact of
+    // the object with it pulls it into the object's island, which enables it again.
+    if (bodies[0].kinematic && dBodyIsEnabled(bodies[0].id)) dBodyDisable(bodies[0].id);
     dWorldQuickStep(world, dt_s);
     solver_seed = dRandGetSeed();
     read_pads();
