@@ -52,7 +52,7 @@ peer_compare() {
   echo "bench: MuJoCo comparison, $PEER_ROUNDS interleaved rounds (load $(cut -d' ' -f1-3 /proc/loadavg))"
   for ((i = 1; i <= PEER_ROUNDS; i++)); do
     mkdir -p "$rounds_dir/$i"
-    "$BUILD_DIR/bench/graspd_bench" --benchmark_filter='^(BM_PhysicalTickLift|BM_WorldStep)$' \
+    "$BUILD_DIR/bench/graspd_bench" --benchmark_filter='^(BM_PhysicalTickLift|BM_WorldStep)(/.*)?$' \
       --benchmark_repetitions=1 --benchmark_min_time="$MIN_TIME" \
       --benchmark_out="$rounds_dir/$i/graspd.json" --benchmark_out_format=json >/dev/null
     mujoco-testspeed bench/peer/graspd_world.xml "$PEER_STEPS" 1 0.01 > "$rounds_dir/$i/mujoco.txt"

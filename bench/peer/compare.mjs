@@ -25,9 +25,14 @@ const median = (xs) => {
 function graspdRound(file) {
   const doc = JSON.parse(readFileSync(file, 'utf8'));
   const out = {};
+  // Per-repetition entries; a benchmark that fixes its own repetitions and reports aggregates
+  // only (an older binary) gives its median instead.
+  const base = (b) => (b.run_name ?? b.name).replace(/\/repeats:\d+$/, '');
+  const perRun = new Set(doc.benchmarks.filter((b) => b.run_type !== 'aggregate').map(base));
   for (const b of doc.benchmarks) {
-    if (b.run_type === 'aggregate') continue;
-    const name = b.run_name ?? b.name;
+    const own = perRun.has(base(b));
+    if (own ? b.run_type === 'aggregate' : b.aggregate_name !== 'median') continue;
+    const name = base(b);
     (out[name] ??= []).push(toUs(b.real_time, b.time_unit));
     if (name === 'BM_WorldStep' && b.contacts !== undefined) out.world_contacts = [b.contacts];
   }
