@@ -45,6 +45,7 @@ std::unique_ptr<SessionRunner> paced_session(const std::shared_ptr<const Model>&
   RunnerOptions ro;
   ro.realtime = o.realtime;
   ro.pool = pool;
+  ro.expected_cost_s = paused ? 0.0 : o.tick_cost_s;
   auto runner = std::make_unique<SessionRunner>(model, make_session(*model, setup, 64), ro);
   if (paused) {
     Command pause;
@@ -281,14 +282,16 @@ int bench_rt(const std::shared_ptr<const Model>& model, const BenchRtCommand& c)
               "misses at most %.1f percentage points more than the floor and never more than %lld in a row\n",
               c.run.scenario.c_str(), cost * 1e6, kHoldMaxExtraMissedShare * 100, static_cast<long long>(kHoldMaxMissedRun));
   json out;
+  BenchRtCommand cmd = c;
+  cmd.run.tick_cost_s = cost;  // the pool places the sessions by it until it has measured them
   if (c.find_max) {
-    const CapacityResult cap = find_capacity(model, c.run, c.max_limit, c.attempts, print_run);
+    const CapacityResult cap = find_capacity(model, cmd.run, c.max_limit, c.attempts, print_run);
     std::printf("bench-rt: this machine holds %zu paced %s session(s) (searched 1..%zu, %g s per run, a size holds "
                 "when one of %zu run(s) does)\n",
                 cap.max_sessions, c.run.scenario.c_str(), c.max_limit, c.run.duration_s, cap.attempts);
     out = to_json(cap);
   } else {
-    const PacedRunResult r = run_paced_sessions(model, c.run);
+    const PacedRunResult r = run_paced_sessions(model, cmd.run);
     print_run(r);
     out = to_json(r);
   }

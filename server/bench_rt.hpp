@@ -31,6 +31,7 @@ struct PacedRunOptions {
   std::size_t floor_sessions = 2;  ///< paused sessions, each on a thread of its own: the host's floor
   std::size_t workers = 0;         ///< the stepping sessions' pool: 0 one worker per core
   bool own_threads = false;        ///< a thread per stepping session instead of the pool (the old runner)
+  double tick_cost_s = 0;          ///< a session's step cost announced to the pool (placement before it is measured)
 };
 
 struct PacedSessionFigures {

@@ -155,11 +155,14 @@ double LoopPool::expected_share(const Worker& w) const {
 int LoopPool::place(double cost_s) const {
   int best = -1;
   double best_share = std::numeric_limits<double>::infinity();
+  std::size_t best_n = 0;
   for (const auto& w : workers_) {
     const std::size_t n = w->task_count.load(std::memory_order_relaxed) + w->inbox_size.load(std::memory_order_relaxed);
     if (n >= options_.max_tasks_per_worker) continue;
     const double share = n == 0 ? 0.0 : expected_share(*w);
-    if (share < best_share) best_share = share, best = static_cast<int>(w->index);
+    // The least busy; between equals (tasks announced without a cost, before any window) the one with fewer tasks.
+    if (share < best_share || (share == best_share && n < best_n))
+      best_share = share, best_n = n, best = static_cast<int>(w->index);
   }
   if (best < 0) return -1;
   const bool empty = workers_[static_cast<std::size_t>(best)]->task_count.load() +

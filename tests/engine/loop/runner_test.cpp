@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <time.h>
 
+#include <array>
 #include <chrono>
 #include <thread>
 
@@ -131,6 +132,16 @@ TEST(LoopPool, PlacesOnTheLeastBusyWorker) {
   pool.detach(a);
   pool.detach(b);
   pool.detach(c);
+}
+
+TEST(LoopPool, SpreadsTasksAnnouncedWithoutACost) {
+  LoopPool pool(options(2));
+  SpinTask a(5), b(5), c(5), d(5);
+  std::array<int, 2> per_worker{};
+  for (SpinTask* t : {&a, &b, &c, &d}) ++per_worker[static_cast<std::size_t>(pool.attach(*t, 0.0))];
+  EXPECT_EQ(per_worker[0], 2) << "between equally busy workers the one with fewer tasks";
+  EXPECT_EQ(per_worker[1], 2);
+  for (SpinTask* t : {&a, &b, &c, &d}) pool.detach(*t);
 }
 
 TEST(LoopPool, MovesATaskOffALateWorker) {
