@@ -285,7 +285,11 @@ components:
       additionalProperties: {type: number}
       description: keys of GET /api/v1/params; each value within the key's range
     Command:
-      description: A command; on the WebSocket or as the body of POST /sessions/{id}/commands.
+      description: >-
+        A command; on the WebSocket or as the body of POST /sessions/{id}/commands, checked by one rule on both
+        (engine::parse_command). Generated from the command structs at GET /api/v1/schema/commands; a test
+        (tests/server/schema.test.mjs) checks that this list has the same ops, fields, types and ranges.
+        `x-max-norm` bounds the magnitude of a vector.
       oneOf:
         - {type: object, additionalProperties: false, required: [op], properties: {op: {enum: [pause, resume, drag_end, estop, recover]}, id: {$ref: '#/components/schemas/Id'}}, description: 'estop: the safety layer holds the robot (position, zero velocity) and goes to FAULT; recover: FAULT -> INACTIVE -> ACTIVE at the next fresh state. On a hardware driver pause, step, time_scale, move_object, drag_* and disturb are refused (code refused).'}
         - type: object
@@ -301,7 +305,7 @@ components:
           properties:
             op: {const: reset}
             id: {$ref: '#/components/schemas/Id'}
-            scenario: {type: string}
+            scenario: {type: string, maxLength: 31, description: 'GET /api/v1/scenarios lists them; its physics must be the session''s (code conflict)'}
             params: {$ref: '#/components/schemas/ParamsObject'}
         - type: object
           additionalProperties: false
@@ -316,26 +320,26 @@ components:
           properties:
             op: {const: drag_start}
             id: {$ref: '#/components/schemas/Id'}
-            object: {type: string, description: must be the session's object}
-            point_world_m: {$ref: '#/components/schemas/Vec3', description: 'grab point (m, world), |x| <= 5'}
-            target_world_m: {$ref: '#/components/schemas/Vec3', description: 'spring target (m, world), default the grab point'}
+            object: {type: string, maxLength: 63, description: must be the session's object}
+            point_world_m: {$ref: '#/components/schemas/Vec3', x-max-norm: 5, description: 'grab point (m, world), |x| <= 5'}
+            target_world_m: {$ref: '#/components/schemas/Vec3', x-max-norm: 5, description: 'spring target (m, world), default the grab point'}
         - type: object
           additionalProperties: false
           required: [op, target_world_m]
           properties:
             op: {const: drag_move}
             id: {$ref: '#/components/schemas/Id'}
-            target_world_m: {$ref: '#/components/schemas/Vec3'}
+            target_world_m: {$ref: '#/components/schemas/Vec3', x-max-norm: 5}
         - type: object
           additionalProperties: false
           required: [op, kind, vector, point_world_m]
           properties:
             op: {const: disturb}
             id: {$ref: '#/components/schemas/Id'}
-            object: {type: string}
+            object: {type: string, maxLength: 63}
             kind: {enum: [impulse, force]}
-            vector: {$ref: '#/components/schemas/Vec3', description: 'N s (impulse, |v| <= 5) or N (force, |v| <= 50), world'}
-            point_world_m: {$ref: '#/components/schemas/Vec3'}
+            vector: {$ref: '#/components/schemas/Vec3', x-max-norm: 50, description: 'N s (impulse, |v| <= 5) or N (force, |v| <= 50), world'}
+            point_world_m: {$ref: '#/components/schemas/Vec3', x-max-norm: 5}
             duration_s: {type: number, exclusiveMinimum: 0, maximum: 10, description: required for a force}
         - type: object
           additionalProperties: false
@@ -343,9 +347,9 @@ components:
           properties:
             op: {const: move_object}
             id: {$ref: '#/components/schemas/Id'}
-            object: {type: string}
-            position_m: {$ref: '#/components/schemas/Vec3'}
-            rpy_rad: {$ref: '#/components/schemas/Vec3'}
+            object: {type: string, maxLength: 63}
+            position_m: {$ref: '#/components/schemas/Vec3', x-max-norm: 5}
+            rpy_rad: {$ref: '#/components/schemas/Vec3', x-max-norm: 100}
         - type: object
           additionalProperties: false
           required: [op, scale]

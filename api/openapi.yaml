@@ -25,7 +25,7 @@ paths:
     get:
       operationId: listParams
       responses:
-        '200': {description: Every parameter with its default, unit and range., content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
+        '200': {description: 'Every parameter with its default, unit and range.', content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
   /meshes/objects/{name}:
     get:
       operationId: getObjectMesh
@@ -43,8 +43,14 @@ paths:
         - {name: link, in: path, required: true, schema: {type: integer, minimum: 0}}
         - {name: visual, in: path, required: true, schema: {type: integer, minimum: 0}}
       responses:
-        '200': {description: The file, typed by its format., content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
+        '200': {description: 'The file, typed by its format.', content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
         '404': {$ref: '#/components/responses/Error'}
+  /schema/commands:
+    get:
+      operationId: commandSchemas
+      description: The JSON Schema of every command, generated from the command structs (engine/loop/commands.hpp); asyncapi.yaml's Command lists the same (a test checks it).
+      responses:
+        '200': {description: One object schema per op., content: {application/json: {schema: {type: object, required: [commands], properties: {commands: {type: array, items: {type: object}}}}}}}
   /sessions:
     get:
       operationId: listSessions
@@ -143,7 +149,7 @@ components:
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
                      forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
-                     refused]
+                     refused, conflict]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}
@@ -168,8 +174,11 @@ components:
           items:
             type: object
             additionalProperties: false
-            required: [name, description]
-            properties: {name: {type: string}, description: {type: string}}
+            required: [name, description, physics]
+            properties:
+              name: {type: string}
+              description: {type: string}
+              physics: {enum: [ode, either], description: 'ode: physical sessions only; either: kinematic by default, physical on request'}
     ParamSpec:
       type: object
       additionalProperties: false
@@ -194,7 +203,7 @@ components:
       properties:
         scenario: {type: string, default: fig12}
         object: {type: string, description: an object of the scene (default its default object)}
-        physics: {enum: [ode, none], default: none, description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly'}
+        physics: {enum: [ode, none], description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly. Default: the scenario''s (lift and track ode, fig12 and hold none, as in graspd run); a request that conflicts with the scenario (lift with none) gets 400 conflict naming both.'}
         params: {type: object, additionalProperties: {type: number}}
     SessionSummary:
       type: object
@@ -279,7 +288,7 @@ components:
                 state: {enum: [UNCONFIGURED, INACTIVE, ACTIVE, FAULT]}
                 fault: {enum: [none, estop, stale_state, missed_cycles, read_error, write_error, activate_error, non_finite_command]}
                 hardware: {type: boolean, description: a robot's driver (else the simulation)}
-                trips: {type: integer, minimum: 0, description: watchdog trips, driver errors and e-stops since the start}
+                trips: {type: integer, minimum: 0, description: 'watchdog trips, driver errors and e-stops since the start'}
                 watchdog_bad_cycles: {type: integer, minimum: 0, description: cycles in a row without a fresh state (or with a missed deadline)}
                 state_age_s: {$ref: '#/components/schemas/Num'}
                 limit_hits:

@@ -33,10 +33,10 @@ graspd_engine_part(safety DEPS graspd_driver)
 graspd_engine_part(controller DEPS graspd_grasp graspd_sensors)
 graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_controller graspd_sensors graspd_world graspd_safety)
 graspd_engine_part(scenario DEPS graspd_loop)
-# The loop's runner owns a thread; its reset command builds setups with the scenario part (a
-# cycle of two static libraries, which CMake links by repeating them).
+# The loop's runner owns a thread. A reset to another scenario remakes the setup through the
+# factory the setup carries (SessionSetup::remake), so the loop does not link the scenario part.
 find_package(Threads REQUIRED)
-target_link_libraries(graspd_loop PUBLIC Threads::Threads graspd_scenario)
+target_link_libraries(graspd_loop PUBLIC Threads::Threads nlohmann_json::nlohmann_json)
 
 # Everything, for the binaries.
 add_library(graspd_engine INTERFACE)

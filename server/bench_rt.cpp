@@ -47,9 +47,7 @@ PacedRunResult run_paced_sessions(const std::shared_ptr<const Model>& model, con
     if (o.stagger) ro.phase_s = ro.period_s * static_cast<double>(i) / static_cast<double>(o.sessions);
     runners.push_back(std::make_unique<SessionRunner>(model, make_session(*model, setup, 64), ro));
     if (o.paused) {
-      Command pause;
-      pause.type = CommandType::Pause;
-      runners.back()->post(pause);
+      runners.back()->post(cmd::Pause{});
     }
   }
   std::vector<std::vector<double>> rows(runners.size());

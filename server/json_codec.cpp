@@ -3,7 +3,6 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <set>
 
 #include "engine/grasp/evaluation.hpp"
 #include "engine/model/params.hpp"
@@ -13,88 +12,6 @@ namespace {
 
 using nlohmann::json;
 using namespace graspd::engine;
-
-ApiError bad(std::string field, std::string problem) { return {"bad_request", std::move(field) + ": " + std::move(problem)}; }
-
-const std::set<std::string>& allowed_fields(CommandType t) {
-  static const std::set<std::string> none{"op", "id"};
-  static const std::set<std::string> step{"op", "id", "n"};
-  static const std::set<std::string> reset{"op", "id", "scenario", "params"};
-  static const std::set<std::string> set_params{"op", "id", "params"};
-  static const std::set<std::string> drag_start{"op", "id", "point_world_m", "target_world_m", "object"};
-  static const std::set<std::string> drag_move{"op", "id", "target_world_m"};
-  static const std::set<std::string> disturb{"op", "id", "kind", "vector", "point_world_m", "duration_s", "object"};
-  static const std::set<std::string> move_object{"op", "id", "position_m", "rpy_rad", "object"};
-  static const std::set<std::string> time_scale{"op", "id", "scale"};
-  switch (t) {
-    case CommandType::Step: return step;
-    case CommandType::Reset: return reset;
-    case CommandType::SetParams: return set_params;
-    case CommandType::DragStart: return drag_start;
-    case CommandType::DragMove: return drag_move;
-    case CommandType::Disturb: return disturb;
-    case CommandType::MoveObject: return move_object;
-    case CommandType::TimeScale: return time_scale;
-    default: return none;
-  }
-}
-
-std::optional<ApiError> read_number(const json& m, const char* field, double& out, bool required = true) {
-  if (!m.contains(field)) {
-    if (required) return bad(field, "missing (a number)");
-    return std::nullopt;
-  }
-  const json& v = m[field];
-  if (!v.is_number()) return bad(field, std::string("must be a number, not ") + v.type_name());
-  out = v.get<double>();
-  if (!std::isfinite(out)) return bad(field, "must be a finite number");
-  return std::nullopt;
-}
-
-std::optional<ApiError> read_vec3(const json& m, const char* field, std::array<double, 3>& out, bool required = true) {
-  if (!m.contains(field)) {
-    if (required) return bad(field, "missing (an array of 3 numbers)");
-    return std::nullopt;
-  }
-  const json& v = m[field];
-  if (!v.is_array() || v.size() != 3) return bad(field, "must be an array of 3 numbers");
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (!v[i].is_number()) return bad(std::string(field) + "[" + std::to_string(i) + "]", "must be a number");
-    out[i] = v[i].get<double>();
-    if (!std::isfinite(out[i])) return bad(std::string(field) + "[" + std::to_string(i) + "]", "must be a finite number");
-  }
-  return std::nullopt;
-}
-
-std::optional<ApiError> read_params(const json& m, Command& c, bool required) {
-  if (!m.contains("params")) {
-    if (required) return bad("params", "missing (an object of key: number)");
-    return std::nullopt;
-  }
-  const json& p = m["params"];
-  if (!p.is_object()) return bad("params", "must be an object of key: number");
-  if (p.size() > kMaxParamAssignments)
-    return bad("params", "at most " + std::to_string(kMaxParamAssignments) + " keys per command");
-  for (const auto& [key, value] : p.items()) {
-    if (find_param(key) == nullptr) return ApiError{"unknown_param", "params." + key + ": unknown parameter (GET /api/v1/params lists them)"};
-    if (!value.is_number()) return bad("params." + key, std::string("must be a number, not ") + value.type_name());
-    if (!add_param(c, key, value.get<double>())) return bad("params." + key, "key too long");
-  }
-  return std::nullopt;
-}
-
-std::optional<ApiError> check_object(const json& m, const Model& model, const std::string& object_name) {
-  if (!m.contains("object")) return std::nullopt;
-  if (!m["object"].is_string()) return bad("object", "must be a string (the object's name)");
-  const std::string name = m["object"].get<std::string>();
-  if (name != object_name) {
-    const bool exists = model.object_index(name) >= 0;
-    return ApiError{"unknown_object", "object '" + name + "' " +
-                                          (exists ? "is not in this session" : "does not exist") +
-                                          " (this session's object is '" + object_name + "')"};
-  }
-  return std::nullopt;
-}
 
 // --- a small allocation-light JSON writer for the frames ------------------------------------
 struct Writer {
@@ -176,117 +93,11 @@ const char* joint_type_name(JointType t) {
 
 }  // namespace
 
-std::variant<Command, ApiError> command_from_json(const json& m, const Model& model, const std::string& object_name) {
-  if (!m.is_object()) return bad("message", std::string("must be a JSON object, not ") + m.type_name());
-  if (!m.contains("op")) return bad("op", "missing");
-  if (!m["op"].is_string()) return bad("op", "must be a string");
-  const std::string op = m["op"].get<std::string>();
-  const auto type = command_type_from_name(op);
-  if (!type) return ApiError{"unknown_op", "op '" + op + "' is not a command"};
-  const auto& allowed = allowed_fields(*type);
-  for (const auto& [key, value] : m.items())
-    if (!allowed.count(key)) return ApiError{"unknown_field", "field '" + key + "' is not known for op '" + op + "'"};
+namespace {
 
-  Command c;
-  c.type = *type;
-  switch (*type) {
-    case CommandType::Pause:
-    case CommandType::Resume:
-    case CommandType::DragEnd:
-    case CommandType::EStop:
-    case CommandType::Recover:
-      break;
-    case CommandType::Step:
-      if (m.contains("n")) {
-        if (!m["n"].is_number_integer()) return bad("n", "must be an integer");
-        const auto n = m["n"].get<std::int64_t>();
-        if (n < 1 || n > kMaxStepsPerCommand) return bad("n", "must be in [1, " + std::to_string(kMaxStepsPerCommand) + "]");
-        c.steps = n;
-      }
-      break;
-    case CommandType::Reset:
-      if (m.contains("scenario")) {
-        if (!m["scenario"].is_string()) return bad("scenario", "must be a string");
-        if (!copy_fixed(c.scenario, m["scenario"].get<std::string>())) return bad("scenario", "too long");
-      }
-      if (auto e = read_params(m, c, false)) return *e;
-      break;
-    case CommandType::SetParams:
-      if (auto e = read_params(m, c, true)) return *e;
-      break;
-    case CommandType::DragStart:
-      if (auto e = check_object(m, model, object_name)) return *e;
-      if (auto e = read_vec3(m, "point_world_m", c.point_world_m)) return *e;
-      if (auto e = read_vec3(m, "target_world_m", c.target_world_m, false)) return *e;
-      if (!m.contains("target_world_m")) c.target_world_m = c.point_world_m;
-      break;
-    case CommandType::DragMove:
-      if (auto e = read_vec3(m, "target_world_m", c.target_world_m)) return *e;
-      break;
-    case CommandType::Disturb: {
-      if (auto e = check_object(m, model, object_name)) return *e;
-      if (!m.contains("kind") || !m["kind"].is_string()) return bad("kind", "must be \"impulse\" or \"force\"");
-      const std::string kind = m["kind"].get<std::string>();
-      if (kind != "impulse" && kind != "force") return bad("kind", "must be \"impulse\" or \"force\", not '" + kind + "'");
-      c.impulse = kind == "impulse";
-      if (auto e = read_vec3(m, "vector", c.vector)) return *e;
-      if (auto e = read_vec3(m, "point_world_m", c.point_world_m)) return *e;
-      if (auto e = read_number(m, "duration_s", c.duration_s, !c.impulse)) return *e;
-      break;
-    }
-    case CommandType::MoveObject:
-      if (auto e = check_object(m, model, object_name)) return *e;
-      if (auto e = read_vec3(m, "position_m", c.position_m)) return *e;
-      if (m.contains("rpy_rad")) {
-        if (auto e = read_vec3(m, "rpy_rad", c.rpy_rad)) return *e;
-        c.has_rotation = true;
-      }
-      break;
-    case CommandType::TimeScale:
-      if (auto e = read_number(m, "scale", c.time_scale)) return *e;
-      break;
-  }
-  if (auto problem = validate_command(model, c)) return ApiError{"out_of_range", *problem};
-  return c;
-}
-
-json command_to_json(const Command& c) {
-  json j = {{"op", command_name(c.type)}};
-  auto arr = [](const std::array<double, 3>& a) { return json::array({a[0], a[1], a[2]}); };
-  json params = json::object();
-  for (std::uint32_t i = 0; i < c.param_count; ++i) params[std::string(fixed_view(c.params[i].key))] = c.params[i].value;
-  switch (c.type) {
-    case CommandType::Step: j["n"] = c.steps; break;
-    case CommandType::Reset:
-      if (!fixed_view(c.scenario).empty()) j["scenario"] = std::string(fixed_view(c.scenario));
-      if (c.param_count) j["params"] = params;
-      break;
-    case CommandType::SetParams: j["params"] = params; break;
-    case CommandType::DragStart: j["point_world_m"] = arr(c.point_world_m); j["target_world_m"] = arr(c.target_world_m); break;
-    case CommandType::DragMove: j["target_world_m"] = arr(c.target_world_m); break;
-    case CommandType::Disturb:
-      j["kind"] = c.impulse ? "impulse" : "force";
-      j["vector"] = arr(c.vector);
-      j["point_world_m"] = arr(c.point_world_m);
-      if (!c.impulse) j["duration_s"] = c.duration_s;
-      break;
-    case CommandType::MoveObject:
-      j["position_m"] = arr(c.position_m);
-      if (c.has_rotation) j["rpy_rad"] = arr(c.rpy_rad);
-      break;
-    case CommandType::TimeScale: j["scale"] = c.time_scale; break;
-    default: break;
-  }
-  return j;
-}
-
-std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t seq) {
-  (void)model;
-  Writer w;
-  w.s.reserve(4096);
-  w.raw("{\"op\":\"telemetry\",\"seq\":");
-  w.integer(static_cast<std::int64_t>(seq));
-  w.raw(",\"t_s\":");
+/// The telemetry fields of a snapshot, without braces: "t_s":...,...,"safety":...
+void telemetry_fields(Writer& w, const Snapshot& s) {
+  w.raw("\"t_s\":");
   w.num(s.t_s);
   w.raw(",\"tick\":");
   w.integer(s.tick);
@@ -372,16 +183,11 @@ std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t
   } else {
     w.raw(",\"safety\":null");
   }
-  w.raw("}");
-  return std::move(w.s);
 }
 
-std::string timing_frame(const Snapshot& s) {
-  Writer w;
-  w.s.reserve(512);
-  w.raw("{\"op\":\"timing\",\"t_s\":");
-  w.num(s.t_s);
-  w.raw(",\"stages_last_s\":{");
+/// The timing fields of a snapshot, without braces: "stages_last_s":{...},...,"events_dropped":N
+void timing_fields(Writer& w, const Snapshot& s) {
+  w.raw("\"stages_last_s\":{");
   for (int i = 0; i < kStageCount; ++i) {
     if (i) w.raw(",");
     w.key(stage_name(i));
@@ -403,6 +209,29 @@ std::string timing_frame(const Snapshot& s) {
   w.num(s.loop.tick_cost_mean_s);
   w.raw("},\"events_dropped\":");
   w.integer(static_cast<std::int64_t>(s.events_dropped));
+}
+
+}  // namespace
+
+std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t seq) {
+  (void)model;
+  Writer w;
+  w.s.reserve(4096);
+  w.raw("{\"op\":\"telemetry\",\"seq\":");
+  w.integer(static_cast<std::int64_t>(seq));
+  w.raw(",");
+  telemetry_fields(w, s);
+  w.raw("}");
+  return std::move(w.s);
+}
+
+std::string timing_frame(const Snapshot& s) {
+  Writer w;
+  w.s.reserve(512);
+  w.raw("{\"op\":\"timing\",\"t_s\":");
+  w.num(s.t_s);
+  w.raw(",");
+  timing_fields(w, s);
   w.raw("}");
   return std::move(w.s);
 }
@@ -413,15 +242,25 @@ json event_json(const Event& e, std::uint64_t seq) {
   return {{"seq", seq}, {"t_s", e.t_s}, {"type", event_name(e.type)}, {"values", values}};
 }
 
-json snapshot_json(const Model& model, const Snapshot& s) {
-  json j = json::parse(telemetry_frame(model, s, 0));
-  j.erase("op");
-  j.erase("seq");
-  json t = json::parse(timing_frame(s));
-  t.erase("op");
-  t.erase("t_s");
-  j["timing"] = t;
-  return j;
+std::string snapshot_text(const Snapshot& s) {
+  Writer w;
+  w.s.reserve(4608);
+  w.raw("{");
+  telemetry_fields(w, s);
+  w.raw(",\"timing\":{");
+  timing_fields(w, s);
+  w.raw("}}");
+  return std::move(w.s);
+}
+
+std::string with_raw_member(const json& object, std::string_view key, std::string_view raw_json) {
+  const std::string rest = object.dump();  // "{...}"
+  std::string text;
+  text.reserve(rest.size() + key.size() + raw_json.size() + 4);
+  text.append("{\"").append(key).append("\":").append(raw_json);
+  if (rest.size() > 2) text.append(",");
+  text.append(rest, 1, std::string::npos);
+  return text;
 }
 
 json scene_json(const Model& model, int object) {

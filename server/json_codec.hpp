@@ -1,12 +1,12 @@
-// JSON of the API: commands from clients (the same JSON on the WebSocket and in
-// POST /sessions/{id}/commands), telemetry and timing frames from snapshots, events, the scene
-// description and the hello message. Every parse error names the field and the problem.
+// JSON of the API: telemetry and timing frames from snapshots (a hand-written writer), events,
+// the scene description, parameter specs and errors. Commands are read by engine::parse_command
+// (engine/loop/commands.hpp), the one rule of REST and the WebSocket.
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-#include <variant>
+#include <string_view>
 
 #include "engine/loop/commands.hpp"
 #include "engine/loop/snapshot.hpp"
@@ -19,16 +19,8 @@ struct ApiError {
   std::string message;
 };
 
-/// The ops a client may send besides commands.
+/// The ops a client may send on the WebSocket besides commands.
 inline constexpr const char* kControlOps[] = {"subscribe", "unsubscribe", "ping"};
-
-/// Parses one command object ({"op": ..., fields}); the envelope's "id" is allowed and ignored.
-/// `object_name` is the session's object: an "object" field naming another is an error.
-std::variant<engine::Command, ApiError> command_from_json(const nlohmann::json& message, const engine::Model& model,
-                                                          const std::string& object_name);
-
-/// The command as JSON (for logs and round-trip tests).
-nlohmann::json command_to_json(const engine::Command& command);
 
 /// A telemetry frame ({"op": "telemetry", ...}), built once per publish and shared by all clients.
 std::string telemetry_frame(const engine::Model& model, const engine::Snapshot& snapshot, std::uint64_t seq);
@@ -36,8 +28,11 @@ std::string telemetry_frame(const engine::Model& model, const engine::Snapshot& 
 std::string timing_frame(const engine::Snapshot& snapshot);
 nlohmann::json event_json(const engine::Event& event, std::uint64_t seq);
 
-/// The state snapshot as JSON (GET /sessions/{id}).
-nlohmann::json snapshot_json(const engine::Model& model, const engine::Snapshot& snapshot);
+/// The state snapshot as JSON text (GET /sessions/{id}): the telemetry fields and "timing", from
+/// the same writer as the frames (no JSON tree is built).
+std::string snapshot_text(const engine::Snapshot& snapshot);
+/// `object` as JSON text with the member `key` whose value is the JSON text `raw_json` put first.
+std::string with_raw_member(const nlohmann::json& object, std::string_view key, std::string_view raw_json);
 /// The scene: links with visual geometry, joints, objects, table, camera, pads, units.
 nlohmann::json scene_json(const engine::Model& model, int object);
 /// Parameter specs with units and ranges; `values` gives each key's current value.

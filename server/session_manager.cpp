@@ -55,10 +55,21 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
       created(std::chrono::steady_clock::now()),
       event_log_size_(options.event_log_size),
       latest_(make_snapshot(*model)),
-      params_(data->params),
-      setup_params_(data->setup.params),
-      scenario_now_(data->setup.scenario),
       last_activity_ns_(now_ns()) {
+  fill_snapshot(*model, *data, latest_);
+  command_context_.model = model.get();
+  command_context_.object_name = object_name;
+  command_context_.physical = physics;
+  command_context_.hardware = hardware;
+  command_context_.check_scenario = [physical = physics](std::string_view name) -> std::optional<CommandProblem> {
+    try {
+      session_physics(name, physical);
+    } catch (const std::invalid_argument& e) {
+      if (!find_scenario(name)) return CommandProblem{"unknown_scenario", e.what()};
+      return CommandProblem{"conflict", std::string(e.what()) + " (a session's physics is fixed when it is created)"};
+    }
+    return std::nullopt;
+  };
   const auto rows = static_cast<std::size_t>(std::ceil(options.recording_window_s / data->params.dt_s));
   window_ = Recording(data->recording.columns(), std::max<std::size_t>(rows, 16));
   row_.resize(window_.column_count());
@@ -71,27 +82,46 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
 ServerSession::~ServerSession() { runner_->stop(); }
 
 bool ServerSession::post(const Command& c) {
-  if (!runner_->post(c)) return false;
-  std::lock_guard lock(mu_);
-  if (c.type == CommandType::SetParams) {
-    for (std::uint32_t i = 0; i < c.param_count; ++i) set_param(params_, fixed_view(c.params[i].key), c.params[i].value);
-  } else if (c.type == CommandType::Reset) {
-    for (std::uint32_t i = 0; i < c.param_count; ++i)
-      set_param(setup_params_, fixed_view(c.params[i].key), c.params[i].value);
-    params_ = setup_params_;
-    if (!fixed_view(c.scenario).empty()) scenario_now_ = std::string(fixed_view(c.scenario));
+  const bool changes_params = std::holds_alternative<cmd::SetParams>(c) || std::holds_alternative<cmd::Reset>(c);
+  // Counted before the push, so that a reader never waits for fewer changes than the loop applies.
+  if (changes_params) params_changes_posted_.fetch_add(1);
+  if (runner_->post(c)) return true;
+  if (changes_params) params_changes_posted_.fetch_sub(1);
+  return false;
+}
+
+std::variant<json, ApiError> ServerSession::submit(const json& message) {
+  auto parsed = parse_command(message, command_context_);
+  if (auto* problem = std::get_if<CommandProblem>(&parsed)) return ApiError{problem->code, problem->message};
+  const Command& c = std::get<Command>(parsed);
+  if (!post(c)) return ApiError{"busy", "the session's command mailbox is full; retry shortly"};
+  touch();
+  json ack = {{"op", "ack"}, {"command", command_name(c)}};
+  if (message.contains("id")) ack["id"] = message["id"];  // a string or an integer (parse_command checked)
+  return ack;
+}
+
+void ServerSession::await_params_locked(std::unique_lock<std::mutex>& lock) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(50);
+  for (;;) {
+    if (runner_->snapshots().update()) latest_ = runner_->snapshots().front();
+    if (latest_.params_version >= params_changes_posted_.load() || std::chrono::steady_clock::now() > deadline) return;
+    lock.unlock();
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    lock.lock();
   }
-  return true;
 }
 
 std::string ServerSession::current_scenario() {
-  std::lock_guard lock(mu_);
-  return scenario_now_;
+  std::unique_lock lock(mu_);
+  await_params_locked(lock);
+  return std::string(latest_.scenario.data());
 }
 
 Params ServerSession::params() {
-  std::lock_guard lock(mu_);
-  return params_;
+  std::unique_lock lock(mu_);
+  await_params_locked(lock);
+  return latest_.params;
 }
 
 std::vector<std::pair<std::uint64_t, Event>> ServerSession::pump() {
@@ -135,9 +165,8 @@ json ServerSession::summary() {
           {"idle_s", idle_s()}};
 }
 
-json ServerSession::inspect() {
+std::string ServerSession::inspect() {
   json j = summary();
-  j["snapshot"] = snapshot_json(*model, latest());
   json p = json::object();
   const Params values = params();
   for (const ParamSpec& spec : param_specs()) p[spec.key] = values.*(spec.member);
@@ -155,7 +184,7 @@ json ServerSession::inspect() {
   j["rows_dropped"] = runner_->rows_dropped();
   j["events_dropped"] = runner_->events_dropped();
   j["recent_events"] = recent_events(50);
-  return j;
+  return with_raw_member(j, "snapshot", snapshot_text(latest()));
 }
 
 std::string ServerSession::export_csv(double from_s, double to_s) {

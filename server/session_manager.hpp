@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "engine/driver/plugin.hpp"
@@ -78,11 +79,18 @@ class ServerSession {
   std::vector<std::pair<std::uint64_t, engine::Event>> pump();
   /// Queues a command for the loop; false when the mailbox is full.
   bool post(const engine::Command& c);
+  /// Parses, validates (engine::parse_command with this session's context) and queues one command
+  /// message: the one path of REST and the WebSocket. Returns the ack, or the refusal (codes of
+  /// parse_command, plus "busy" when the mailbox is full).
+  std::variant<nlohmann::json, ApiError> submit(const nlohmann::json& message);
+  /// What parse_command knows of this session (its object, physics, the scenarios it may reset to).
+  const engine::CommandContext& command_context() const { return command_context_; }
 
   /// The newest snapshot (a copy).
   engine::Snapshot latest();
   nlohmann::json summary();
-  nlohmann::json inspect();
+  /// GET /sessions/{id}: the summary, parameters, columns, figures and the snapshot, as JSON text.
+  std::string inspect();
   /// The recording window as CSV or JSON, rows with t in [from, to].
   std::string export_csv(double from_s, double to_s);
   nlohmann::json export_json(double from_s, double to_s);
@@ -99,6 +107,8 @@ class ServerSession {
     const double wall = runner_->loop_wall_s();
     return wall >= 0.2 ? runner_->loop_cpu_s() / wall : 0.0;
   }
+  /// The session's parameters, from its own data (through the snapshot): waits up to 50 ms for
+  /// the loop to apply the parameter changes already posted, so a read after an ack sees them.
   engine::Params params();
 
   void touch() { last_activity_ns_.store(now_ns()); }
@@ -126,8 +136,10 @@ class ServerSession {
   std::uint64_t event_seq_ = 0;
   std::size_t event_log_size_;
   engine::Snapshot latest_;
-  engine::Params params_, setup_params_;  // mirrored from accepted commands (the loop's copy is not read)
-  std::string scenario_now_;
+  engine::CommandContext command_context_;
+  std::atomic<std::uint64_t> params_changes_posted_{0};  // set_params and reset commands in the mailbox or applied
+  /// Pumps until the snapshot's params_version counts every change posted (at most 50 ms).
+  void await_params_locked(std::unique_lock<std::mutex>& lock);
   std::vector<std::weak_ptr<WsSession>> clients_;
   std::atomic<std::int64_t> last_activity_ns_;
 };

@@ -87,12 +87,8 @@ void WsSession::handle_text(const std::string& text) {
   const json m = json::parse(text, nullptr, false);
   if (m.is_discarded()) return reply_error(nullptr, "malformed_json", "the message is not valid JSON");
   if (!m.is_object()) return reply_error(nullptr, "bad_request", "the message must be a JSON object");
-  json id = nullptr;
-  if (m.contains("id")) {
-    id = m["id"];
-    if (!id.is_string() && !id.is_number_integer())
-      return reply_error(nullptr, "bad_request", "id must be a string or an integer");
-  }
+  if (auto problem = engine::envelope_id_problem(m)) return reply_error(nullptr, problem->code, problem->message);
+  const json id = m.contains("id") ? m["id"] : json(nullptr);
   if (!m.contains("op") || !m["op"].is_string()) return reply_error(id, "bad_request", "op: missing or not a string");
   const std::string op = m["op"].get<std::string>();
   session_->touch();
@@ -135,7 +131,7 @@ void WsSession::handle_text(const std::string& text) {
     if (!id.is_null()) r["id"] = id;
     return reply(r);
   }
-  if (!engine::command_type_from_name(op))
+  if (!engine::is_command_op(op))
     return reply_error(id, "unknown_op", "op '" + op + "' is not known (commands, subscribe, unsubscribe, ping)");
   if (!control_)
     return reply_error(id, "forbidden", "this connection is read-only: connect with the token to send commands");
@@ -146,15 +142,9 @@ void WsSession::handle_text(const std::string& text) {
   last_refill_ = now;
   if (tokens_ < 1.0) return reply_error(id, "rate_limited", "too many commands: at most 200 per second per connection");
   tokens_ -= 1.0;
-  auto parsed = command_from_json(m, *session_->model, session_->object_name);
-  if (auto* e = std::get_if<ApiError>(&parsed)) return reply_error(id, e->code, e->message);
-  if (auto refused = engine::validate_for_driver(std::get<engine::Command>(parsed), session_->physics, session_->hardware))
-    return reply_error(id, "refused", *refused);
-  if (!session_->post(std::get<engine::Command>(parsed)))
-    return reply_error(id, "busy", "the session's command mailbox is full; retry shortly");
-  json r = {{"op", "ack"}, {"command", op}};
-  if (!id.is_null()) r["id"] = id;
-  reply(r);
+  auto outcome = session_->submit(m);  // the one rule of REST and the WebSocket
+  if (auto* e = std::get_if<ApiError>(&outcome)) return reply_error(id, e->code, e->message);
+  reply(std::get<json>(std::move(outcome)));
 }
 
 void WsSession::reply(json message) { enqueue_reliable(std::make_shared<const std::string>(message.dump())); }

@@ -22,6 +22,10 @@ foreach(part_dir ${GRASPD_TEST_PARTS})
     endif()
   endif()
 endforeach()
+# The loop's tests build their sessions with the scenario part (the part above the loop).
+if(TARGET engine_loop_test)
+  target_link_libraries(engine_loop_test PRIVATE graspd_scenario)
+endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/server.cmake)
 
 # Test driver plugins (tests/engine/driver/plugins): a good one and two broken ones, in a folder

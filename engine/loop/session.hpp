@@ -56,8 +56,15 @@ struct ScriptedAction {
   Vec3 vector_m = Vec3::Zero();
 };
 
+struct SessionSetup;
+/// Builds a setup (the scenario part's make_setup): how a Reset to another scenario or with new
+/// parameters remakes the setup without the loop depending on the scenario part.
+using SetupFactory = SessionSetup (*)(const Model& model, const std::string& scenario, const Params& params, int object,
+                                      std::uint64_t seed, double duration_s, bool physics);
+
 /// How a session starts; built by a scenario.
 struct SessionSetup {
+  SetupFactory remake = nullptr;  ///< the factory that made this setup (set by make_setup)
   std::string scenario;
   Params params;
   int object = 0;  ///< index into Model::objects
@@ -115,6 +122,7 @@ struct SessionData {
 
   SessionSetup setup;     ///< to reset to
   Params params;
+  std::uint64_t params_version = 0;  ///< +1 on each change of `params` by a command (set_params, reset)
   double t_s = 0.0;
   std::int64_t tick = 0;
 

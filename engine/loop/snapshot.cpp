@@ -25,6 +25,12 @@ Snapshot make_snapshot(const Model& model) {
 }
 
 void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
+  if (s.params_version != d.params_version) {
+    s.params_version = d.params_version;
+    s.params = d.params;
+    s.scenario.fill('\0');
+    std::copy_n(d.setup.scenario.begin(), std::min(d.setup.scenario.size(), s.scenario.size() - 1), s.scenario.begin());
+  }
   s.t_s = d.t_s;
   s.tick = d.tick;
   s.paused = d.control.paused;

@@ -64,6 +64,11 @@ struct Snapshot {
   std::array<std::int64_t, kLimitKindCount> limit_hits{};  ///< LimitKind order
   int watchdog_bad_cycles = 0;
   double driver_state_age_s = 0;
+  /// The session's parameters and scenario, as of `params_version` (SessionData::params_version):
+  /// copied only when the version moved, so the server reads them without a copy of its own.
+  std::uint64_t params_version = ~std::uint64_t{0};
+  Params params;
+  std::array<char, 32> scenario{};  ///< NUL-terminated (cut to 31 bytes)
 };
 
 /// A snapshot sized for `model`.

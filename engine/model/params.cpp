@@ -1,5 +1,6 @@
 #include "engine/model/params.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -164,23 +165,87 @@ const std::array kSpecs = {
 
 std::span<const ParamSpec> param_specs() { return kSpecs; }
 
+namespace {
+
+/// Spec indices sorted by key, for the boundary's lookups.
+const std::array<std::uint16_t, kSpecs.size()>& sorted_index() {
+  static const auto index = [] {
+    std::array<std::uint16_t, kSpecs.size()> out{};
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = static_cast<std::uint16_t>(i);
+    std::sort(out.begin(), out.end(),
+              [](std::uint16_t a, std::uint16_t b) { return std::string_view(kSpecs[a].key) < std::string_view(kSpecs[b].key); });
+    return out;
+  }();
+  return index;
+}
+
+struct GroupPrefix {
+  std::string_view prefix;
+  ParamGroup group;
+};
+constexpr std::array kGroupPrefixes = {
+    GroupPrefix{"sim.", ParamGroup::Sim},           GroupPrefix{"planner.", ParamGroup::Planner},
+    GroupPrefix{"approach.", ParamGroup::Planner},  GroupPrefix{"eval.", ParamGroup::Planner},
+    GroupPrefix{"world.", ParamGroup::World},       GroupPrefix{"control.", ParamGroup::Control},
+    GroupPrefix{"grip.", ParamGroup::Grip},         GroupPrefix{"encoder.", ParamGroup::Sensors},
+    GroupPrefix{"tactile.", ParamGroup::Sensors},   GroupPrefix{"vision.", ParamGroup::Sensors},
+    GroupPrefix{"estimator.", ParamGroup::Sensors}, GroupPrefix{"drag.", ParamGroup::Disturbance},
+    GroupPrefix{"fig12.", ParamGroup::Scenario},    GroupPrefix{"scenario.", ParamGroup::Scenario},
+    GroupPrefix{"kinematic.", ParamGroup::Sim},  // the object's point mass of a kinematic session
+};
+
+ParamGroup group_of_key(std::string_view key) {
+  for (const GroupPrefix& g : kGroupPrefixes)
+    if (key.substr(0, g.prefix.size()) == g.prefix) return g.group;
+  return ParamGroup::Sim;  // a key without a known prefix: tested against (params_test)
+}
+
+}  // namespace
+
+const char* param_group_name(ParamGroup group) {
+  static constexpr const char* kNames[kParamGroupCount] = {"sim",  "planner", "world",       "control",
+                                                           "grip", "sensors", "disturbance", "scenario"};
+  const auto i = static_cast<std::size_t>(group);
+  return i < kParamGroupCount ? kNames[i] : "unknown";
+}
+
+std::optional<ParamId> param_id(std::string_view key) {
+  const auto& index = sorted_index();
+  const auto it = std::lower_bound(index.begin(), index.end(), key,
+                                   [](std::uint16_t i, std::string_view k) { return std::string_view(kSpecs[i].key) < k; });
+  if (it == index.end() || kSpecs[*it].key != key) return std::nullopt;
+  return static_cast<ParamId>(*it);
+}
+
+const ParamSpec& param_spec(ParamId id) { return kSpecs[static_cast<std::size_t>(id)]; }
+
+ParamGroup param_group(ParamId id) { return group_of_key(param_spec(id).key); }
+
+double param_value(const Params& params, ParamId id) { return params.*(param_spec(id).member); }
+
 const ParamSpec* find_param(std::string_view key) {
-  for (const ParamSpec& spec : kSpecs)
-    if (key == spec.key) return &spec;
-  return nullptr;
+  const auto id = param_id(key);
+  return id ? &param_spec(*id) : nullptr;
+}
+
+std::optional<std::string> param_value_problem(ParamId id, double value) {
+  const ParamSpec& spec = param_spec(id);
+  if (!std::isfinite(value)) return "parameter '" + std::string(spec.key) + "' must be a finite number";
+  if (value < spec.min || value > spec.max)
+    return "parameter '" + std::string(spec.key) + "' = " + std::to_string(value) + " is outside [" +
+           std::to_string(spec.min) + ", " + std::to_string(spec.max) + "] " + spec.unit;
+  return std::nullopt;
+}
+
+void set_param(Params& params, ParamId id, double value) {
+  if (auto problem = param_value_problem(id, value)) throw std::invalid_argument(*problem);
+  params.*(param_spec(id).member) = value;
 }
 
 void set_param(Params& params, std::string_view key, double value) {
-  const ParamSpec* spec = find_param(key);
-  if (spec == nullptr)
-    throw std::invalid_argument("unknown parameter '" + std::string(key) + "' (graspd params lists the keys)");
-  if (!std::isfinite(value))
-    throw std::invalid_argument("parameter '" + std::string(key) + "' must be a finite number");
-  if (value < spec->min || value > spec->max)
-    throw std::invalid_argument("parameter '" + std::string(key) + "' = " + std::to_string(value) +
-                                " is outside [" + std::to_string(spec->min) + ", " +
-                                std::to_string(spec->max) + "] " + spec->unit);
-  params.*(spec->member) = value;
+  const auto id = param_id(key);
+  if (!id) throw std::invalid_argument("unknown parameter '" + std::string(key) + "' (graspd params lists the keys)");
+  set_param(params, *id, value);
 }
 
 void apply_assignment(Params& params, std::string_view assignment) {

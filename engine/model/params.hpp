@@ -2,6 +2,8 @@
 // the immutable Model (the defaults of a scene); each session copies it and may change it.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -140,12 +142,38 @@ struct ParamSpec {
 /// All keys, in a stable order.
 std::span<const ParamSpec> param_specs();
 
+/// A parameter resolved once at the boundary (REST, WebSocket, CLI, files): the index of its
+/// spec in param_specs(). Commands carry this id, never the key text.
+enum class ParamId : std::uint16_t {};
+
+/// The part of graspd that owns a parameter and applies a live change of it; from the key's
+/// prefix (sim. and kinematic. to the simulation; planner., approach. and eval. to the planner;
+/// encoder., tactile., vision. and estimator. to the sensors; fig12. and scenario. to the scenario).
+enum class ParamGroup : std::uint8_t { Sim, Planner, World, Control, Grip, Sensors, Disturbance, Scenario };
+inline constexpr int kParamGroupCount = 8;
+const char* param_group_name(ParamGroup group);
+
+/// The id of `key`, or nullopt (a binary search over a sorted index, built once).
+std::optional<ParamId> param_id(std::string_view key);
+/// The spec of a valid id.
+const ParamSpec& param_spec(ParamId id);
+/// The group of a valid id (from its key's prefix).
+ParamGroup param_group(ParamId id);
+/// The current value of a parameter.
+double param_value(const Params& params, ParamId id);
+
 /// The spec of `key`, or nullptr.
 const ParamSpec* find_param(std::string_view key);
+
+/// Why `value` is not valid for `id` (not finite, outside [min, max]), naming the key and the
+/// range; nullopt when it is.
+std::optional<std::string> param_value_problem(ParamId id, double value);
 
 /// Sets `key` to `value`. Throws std::invalid_argument naming the key when it is unknown,
 /// the value is not finite, or it is outside [min, max].
 void set_param(Params& params, std::string_view key, double value);
+/// The same for a resolved id.
+void set_param(Params& params, ParamId id, double value);
 
 /// Parses "key=value" and applies it (same errors, plus a malformed assignment or number).
 void apply_assignment(Params& params, std::string_view assignment);

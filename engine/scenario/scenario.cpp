@@ -11,14 +11,17 @@ namespace {
 constexpr std::array kScenarios = {
     ScenarioInfo{"fig12",
                  "the paper's Fig. 12: approach from >= 20 cm through the virtual object, the object jumps 3 cm "
-                 "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s"},
+                 "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s",
+                 ScenarioPhysics::Either},
     ScenarioInfo{"lift",
                  "physics: the object rests on the table, the hand approaches from >= 20 cm through the virtual object, "
-                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s"},
+                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s",
+                 ScenarioPhysics::Physical},
     ScenarioInfo{"track",
                  "physics: the hand grasps the object on the table, then the drag spring pulls it along a circle "
-                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp"},
-    ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens"},
+                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp",
+                 ScenarioPhysics::Physical},
+    ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens", ScenarioPhysics::Either},
 };
 
 /// Offset of the hand's grasp centre from the object at the start of an approach.
@@ -27,6 +30,26 @@ const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 }  // namespace
 
 std::span<const ScenarioInfo> scenarios() { return kScenarios; }
+
+const ScenarioInfo* find_scenario(std::string_view name) {
+  for (const ScenarioInfo& s : kScenarios)
+    if (name == s.name) return &s;
+  return nullptr;
+}
+
+bool session_physics(std::string_view scenario, std::optional<bool> requested) {
+  const ScenarioInfo* info = find_scenario(scenario);
+  if (info == nullptr) {
+    std::string known;
+    for (const ScenarioInfo& s : kScenarios) known += (known.empty() ? "" : ", ") + std::string(s.name);
+    throw std::invalid_argument("unknown scenario '" + std::string(scenario) + "' (known: " + known + ")");
+  }
+  const bool physical_only = info->physics == ScenarioPhysics::Physical;
+  if (!requested) return physical_only;
+  if (physical_only && !*requested)
+    throw std::invalid_argument("scenario '" + std::string(scenario) + "' needs physics ode, and physics none was requested");
+  return *requested;
+}
 
 Pose palm_pose_for_grasp_centre(const Model& model, const Vec3& grasp_centre_world_m) {
   Pose palm;
@@ -40,6 +63,7 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
   if (object < 0 || object >= static_cast<int>(model.objects.size()))
     throw std::invalid_argument("object index out of range");
   SessionSetup s;
+  s.remake = &make_setup;
   s.scenario = name;
   s.params = params;
   s.object = object;

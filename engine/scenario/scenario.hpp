@@ -2,19 +2,36 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <string>
 
 #include "engine/loop/session.hpp"
 
 namespace graspd::engine {
 
+/// Which worlds a scenario runs in.
+enum class ScenarioPhysics {
+  Either,    ///< kinematic (the hand follows the plan) by default, or physical on request
+  Physical,  ///< only with physics (the ODE world or a robot)
+};
+
 struct ScenarioInfo {
   const char* name;
   const char* description;
+  ScenarioPhysics physics;
 };
 
 std::span<const ScenarioInfo> scenarios();
+/// The scenario `name`, or nullptr.
+const ScenarioInfo* find_scenario(std::string_view name);
+
+/// The one rule for a session's physics (CLI, REST, client): the scenario decides when the
+/// request says nothing (lift, track: physical; fig12, hold: kinematic); a request the scenario
+/// allows is taken. Throws std::invalid_argument naming both for a conflict (lift without
+/// physics) and listing the known scenarios for an unknown name.
+bool session_physics(std::string_view scenario, std::optional<bool> requested_physics);
 
 /// The setup of scenario `name` for the model's object `object` (index). Throws
 /// std::invalid_argument naming an unknown scenario and listing the known ones.

@@ -149,9 +149,7 @@ TEST(UdpDriver, TheWatchdogTripsWhenTheRobotGoesSilentTheMotionStopsAndRecoveryW
 
   // The robot comes back; recover: INACTIVE, then ACTIVE at its first fresh state.
   robot.resume();
-  Command recover;
-  recover.type = CommandType::Recover;
-  ASSERT_TRUE(s.runner->post(recover));
+  ASSERT_TRUE(s.runner->post(cmd::Recover{}));
   s.runner->start();
   std::this_thread::sleep_for(300ms);
   s.runner->stop();

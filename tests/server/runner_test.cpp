@@ -63,10 +63,9 @@ void drain(SessionRunner& r, std::vector<double>& row) {
 
 TEST(Runner, NoAllocationPerTickAfterWarmUp) {
   auto runner = make_runner();
-  Command drag;
-  drag.type = CommandType::DragStart;
+  cmd::DragStart drag;
   drag.point_world_m = {0.55, 0.0, 0.73};
-  drag.target_world_m = {0.55, 0.02, 0.73};
+  drag.target_world_m = Vec3Values{0.55, 0.02, 0.73};
   std::vector<double> row(runner->rows().width());
   runner->run_ticks(200);  // warm-up
   drain(*runner, row);
@@ -76,8 +75,7 @@ TEST(Runner, NoAllocationPerTickAfterWarmUp) {
     ASSERT_TRUE(runner->post(drag));
     runner->run_ticks(100);
     drain(*runner, row);
-    Command move;
-    move.type = CommandType::DragMove;
+    cmd::DragMove move;
     move.target_world_m = {0.55, 0.01 * i, 0.73};
     ASSERT_TRUE(runner->post(move));
   }
@@ -88,25 +86,15 @@ TEST(Runner, NoAllocationPerTickAfterWarmUp) {
 
 TEST(Runner, CommandsReachTheSession) {
   auto runner = make_runner();
-  Command pause;
-  pause.type = CommandType::Pause;
-  ASSERT_TRUE(runner->post(pause));
+  ASSERT_TRUE(runner->post(cmd::Pause{}));
   runner->run_ticks(10);
   EXPECT_TRUE(runner->data_for_tests().control.paused);
   const auto tick = runner->data_for_tests().tick;
-  Command step;
-  step.type = CommandType::Step;
-  step.steps = 5;
-  ASSERT_TRUE(runner->post(step));
+  ASSERT_TRUE(runner->post(cmd::Step{5}));
   runner->run_ticks(20);
   EXPECT_EQ(runner->data_for_tests().tick, tick + 5);
-  Command scale;
-  scale.type = CommandType::TimeScale;
-  scale.time_scale = 0.25;
-  Command resume;
-  resume.type = CommandType::Resume;
-  ASSERT_TRUE(runner->post(scale));
-  ASSERT_TRUE(runner->post(resume));
+  ASSERT_TRUE(runner->post(cmd::TimeScale{0.25}));
+  ASSERT_TRUE(runner->post(cmd::Resume{}));
   runner->run_ticks(400);
   EXPECT_NEAR(static_cast<double>(runner->data_for_tests().tick - tick - 5), 100.0, 1.0);
   ASSERT_TRUE(runner->snapshots().update());
@@ -116,8 +104,7 @@ TEST(Runner, CommandsReachTheSession) {
 
 TEST(Runner, MailboxRefusesWhenFull) {
   auto runner = make_runner();
-  Command c;
-  c.type = CommandType::DragEnd;
+  const Command c = cmd::DragEnd{};
   std::size_t accepted = 0;
   while (runner->post(c)) ++accepted;
   EXPECT_EQ(accepted, 256u);
@@ -138,26 +125,6 @@ TEST(Runner, PacedLoopRunsNearOneKilohertz) {
   std::printf("paced: %lld ticks, %lld missed, lateness p50 %.1f us p99 %.1f us max %.1f us, step %.1f us\n",
               static_cast<long long>(t.ticks), static_cast<long long>(t.missed_ticks), t.lateness_p50_s * 1e6,
               t.lateness_p99_s * 1e6, t.lateness_max_s * 1e6, t.tick_cost_mean_s * 1e6);
-}
-
-TEST(Commands, ValidationNamesTheField) {
-  auto model = test_model();
-  Command c;
-  c.type = CommandType::TimeScale;
-  c.time_scale = 3;
-  ASSERT_TRUE(validate_command(*model, c).has_value());
-  EXPECT_NE(validate_command(*model, c)->find("scale"), std::string::npos);
-  c.type = CommandType::DragStart;
-  c.point_world_m = {0, std::nan(""), 0};
-  EXPECT_NE(validate_command(*model, c)->find("point_world_m[1]"), std::string::npos);
-  c.type = CommandType::SetParams;
-  c.param_count = 0;
-  ASSERT_TRUE(add_param(c, "planner.nope", 1.0));
-  EXPECT_NE(validate_command(*model, c)->find("planner.nope"), std::string::npos);
-  Command ok;
-  ok.type = CommandType::Step;
-  ok.steps = 10;
-  EXPECT_FALSE(validate_command(*model, ok).has_value());
 }
 
 TEST(Latest, ReaderGetsTheNewestValue) {

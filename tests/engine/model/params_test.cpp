@@ -48,5 +48,40 @@ TEST(Params, BadAssignmentsNameTheProblem) {
   EXPECT_THROW(set_param(p, "planner.gamma_c", std::numeric_limits<double>::infinity()), std::invalid_argument);
 }
 
+TEST(Params, EveryKeyResolvesToTheIdOfItsSpec) {
+  const auto specs = param_specs();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const auto id = param_id(specs[i].key);
+    ASSERT_TRUE(id.has_value()) << specs[i].key;
+    EXPECT_EQ(static_cast<std::size_t>(*id), i) << "the id is the index into param_specs()";
+    EXPECT_EQ(&param_spec(*id), &specs[i]);
+    EXPECT_EQ(find_param(specs[i].key), &specs[i]);
+  }
+  EXPECT_FALSE(param_id("planner.nope").has_value());
+  EXPECT_FALSE(param_id("").has_value());
+  EXPECT_FALSE(param_id("planner.gamma_c ").has_value());
+  Params p;
+  set_param(p, *param_id("grip.force_N"), 4.5);
+  EXPECT_EQ(p.grip_force_N, 4.5);
+  EXPECT_EQ(param_value(p, *param_id("grip.force_N")), 4.5);
+  EXPECT_THROW(set_param(p, *param_id("grip.force_N"), -1.0), std::invalid_argument);
+  EXPECT_NE(param_value_problem(*param_id("grip.force_N"), 1e9)->find("grip.force_N"), std::string::npos);
+}
+
+TEST(Params, EveryKeyBelongsToTheGroupOfItsPrefix) {
+  for (const ParamSpec& spec : param_specs()) {
+    const std::string key = spec.key;
+    const ParamGroup g = param_group(*param_id(key));
+    if (key.rfind("sim.", 0) == 0) EXPECT_EQ(g, ParamGroup::Sim) << key;
+    else EXPECT_NE(g, ParamGroup::Sim) << key << ": a key without a group (add its prefix to kGroupPrefixes)";
+  }
+  EXPECT_EQ(param_group(*param_id("world.friction")), ParamGroup::World);
+  EXPECT_EQ(param_group(*param_id("grip.force_N")), ParamGroup::Grip);
+  EXPECT_EQ(param_group(*param_id("approach.speed_m_s")), ParamGroup::Planner);
+  EXPECT_EQ(param_group(*param_id("vision.rate_hz")), ParamGroup::Sensors);
+  EXPECT_EQ(param_group(*param_id("fig12.jump_m")), ParamGroup::Scenario);
+  EXPECT_STREQ(param_group_name(ParamGroup::World), "world");
+}
+
 }  // namespace
 }  // namespace graspd::engine
