@@ -1,18 +1,42 @@
 #!/usr/bin/env bash
-# Installs what graspd needs to build and test, on Debian bookworm. Idempotent and
-# non-interactive: it asks dpkg which packages are missing and installs only those (running
-# `apt-get update` first, and only then). GRASPD_SKIP_APT=1 skips the apt step.
+# Installs what graspd needs to build (and, with --tests, to test), on Debian bookworm.
+# Idempotent and non-interactive: it asks dpkg which packages are missing and installs only those
+# (running `apt-get update` first, and only then). GRASPD_SKIP_APT=1 skips the apt step.
+#   bash scripts/setup.sh           the build: compiler, libraries, Node packages of web/
+#   bash scripts/setup.sh --tests   also what only the tests use: chromium for the browser
+#                                   tests (tests/web); scripts/test.sh passes it
+# GRASPD_BROWSER_TESTS=1 is the same as --tests (build.sh and run.sh install no browser).
 set -euo pipefail
 
-# --- Debian packages: extend this list -------------------------------------------------------
+WITH_TESTS="${GRASPD_BROWSER_TESTS:-0}"
+for arg in "$@"; do
+  case "$arg" in
+    --tests) WITH_TESTS=1 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    *) echo "setup: unknown argument '$arg' (try --tests)" >&2; exit 2 ;;
+  esac
+done
+
+# --- Debian packages: one a line, with what uses it. Extend these lists. -----------------------
 PACKAGES=(
-  build-essential cmake pkg-config git ca-certificates
-  libeigen3-dev libode-dev liburdfdom-dev libassimp-dev libfcl-dev libqhull-dev
-  libboost-dev libboost-system-dev libboost-filesystem-dev libboost-program-options-dev
-  nlohmann-json3-dev libspdlog-dev libcli11-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
-  chromium  # the browser tests (tests/web) drive Debian's chromium with playwright-core
+  build-essential cmake pkg-config git ca-certificates  # the toolchain
+  libeigen3-dev          # linear algebra (engine/)
+  libode-dev             # the physics (engine/world)
+  liburdfdom-dev         # URDF robots (engine/model)
+  libassimp-dev          # mesh files: OBJ, STL, PLY, glTF (engine/geometry)
+  libqhull-dev           # convex hulls (engine/geometry)
+  libboost-dev           # Beast/Asio (server/), Boost.DLL (plugins): header-only
+  nlohmann-json3-dev     # JSON
+  libspdlog-dev          # logging
+  libcli11-dev           # the command line (server/main.cpp)
+  libgtest-dev libgmock-dev  # the C++ tests (tests/; CMake builds them by default)
+  libbenchmark-dev       # the benchmarks (bench/; CMake builds them by default)
 )
+# Only with --tests: what the tests use and the build does not.
+TEST_PACKAGES=(
+  chromium               # the browser tests (tests/web) drive Debian's chromium with playwright-core
+)
+if [[ "$WITH_TESTS" == "1" ]]; then PACKAGES+=("${TEST_PACKAGES[@]}"); fi
 
 cd "$(dirname "$0")/.."
 

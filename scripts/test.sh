@@ -5,6 +5,8 @@ cd "$(dirname "$0")/.."
 
 export BUILD_DIR="${BUILD_DIR:-build}"
 
+# What the tests use besides the build (chromium for tests/web); build.sh then finds it installed.
+bash scripts/setup.sh --tests
 bash scripts/build.sh
 
 # The server tests (tests/server, run by ctest) drive a real graspd serve with node's ws client.
