@@ -5,6 +5,7 @@
 // so two tabs on one session show the same values.
 
 import GUI, { type Controller } from 'lil-gui';
+import { defaultDisturbances, impulseFor } from './disturbances';
 import type { ParamSpec } from './protocol';
 import { overlayNames, type OverlayName } from './scene';
 
@@ -38,12 +39,16 @@ export interface PanelActions {
   reset(scenario: string): void;
   newSession(opts: { object: string; physics: string; scenario: string }): void;
   overlay(name: OverlayName, on: boolean): void;
+  /// The whole panel was closed (true) or opened.
+  collapsed?(closed: boolean): void;
 }
 
+/// The disturbances as velocity changes of the object (m/s; the impulse sent is mass × Δv) and
+/// the offset of "move object".
 export interface InteractionSettings {
-  impulse_Ns: number;
-  push_Ns: number;
-  random_Ns: number;
+  click_dv_mps: number;
+  push_dv_mps: number;
+  random_dv_mps: number;
   move_dx_m: number;
   move_dy_m: number;
   move_dz_m: number;
@@ -53,15 +58,23 @@ export class Panel {
   readonly gui: GUI;
   readonly values: Record<string, number> = {};
   readonly session = { scenario: '', object: '', physics: 'ode' };
-  readonly interaction: InteractionSettings = { impulse_Ns: 0.3, push_Ns: 0.4, random_Ns: 0.3, move_dx_m: 0, move_dy_m: 0.03, move_dz_m: 0 };
+  readonly interaction: InteractionSettings = { ...defaultDisturbances, move_dx_m: 0, move_dy_m: 0.03, move_dz_m: 0 };
+  /// What the push of the set Δv is on this session's object (the panel shows it).
+  readonly pushInfo = { push_Ns: '' };
+  private object = { name: '', mass_kg: 0 };
+  private pushInfoController: Controller | null = null;
   readonly overlays: Record<string, boolean> = Object.fromEntries(overlayNames.map((n) => [n, true]));
   private controllers = new Map<string, Controller>();
   private sessionFolder: GUI | null = null;
   private built = false;
 
   constructor(container: HTMLElement, private actions: PanelActions) {
-    this.gui = new GUI({ container, title: 'graspd', width: 300 });
+    this.gui = new GUI({ container, title: 'controls', width: 268 });
     this.gui.domElement.id = 'panel';
+    // The whole panel collapses (its title): the dock shrinks to a strip and the view widens.
+    this.gui.onOpenClose((g) => {
+      if (g === this.gui) actions.collapsed?.(this.gui._closed);
+    });
   }
 
   /// Builds the folders for a session's parameters (once per hello: the keys do not change).
@@ -87,9 +100,16 @@ export class Panel {
       }
     }
     const inter = this.gui.addFolder('Interaction');
-    inter.add(this.interaction, 'impulse_Ns', 0.01, 5, 0.01).name('Shift+click impulse (N s)');
-    inter.add(this.interaction, 'push_Ns', 0.01, 5, 0.01).name('push (N s)');
-    inter.add(this.interaction, 'random_Ns', 0.01, 5, 0.01).name('random disturbance (N s)');
+    const dv = (key: 'push_dv_mps' | 'random_dv_mps' | 'click_dv_mps', name: string, help: string) => {
+      const c = inter.add(this.interaction, key, 0.01, 3, 0.01).name(name).onChange(() => this.updatePushInfo());
+      c.domElement.title = help;
+    };
+    dv('push_dv_mps', 'push Δv (m/s)', 'the push button (P): an impulse of mass × Δv sideways (+y). The default 0.3 m/s is one the default grasp of the sphere survives; the lift scenario pushes 0.4 m/s at 3.5 s; 4 m/s (the old 0.4 N s) knocks the sphere out of the hand.');
+    dv('random_dv_mps', 'random Δv (m/s)', 'the random disturbance (R): mass × Δv in a random direction');
+    dv('click_dv_mps', 'Shift+click Δv (m/s)', 'Shift+click on the object: mass × Δv along the view ray at the clicked point');
+    this.pushInfoController = inter.add(this.pushInfo, 'push_Ns').name('push is').disable();
+    this.pushInfoController.domElement.title = 'the impulse the push button sends to this session\'s object (N s = mass × Δv)';
+    this.updatePushInfo();
     inter.add(this.interaction, 'move_dx_m', -0.2, 0.2, 0.005).name('move object dx (m)');
     inter.add(this.interaction, 'move_dy_m', -0.2, 0.2, 0.005).name('move object dy (m)');
     inter.add(this.interaction, 'move_dz_m', -0.2, 0.2, 0.005).name('move object dz (m)');
@@ -110,6 +130,23 @@ export class Panel {
       f.close();
     }
     all.close();
+  }
+
+  /// The session's object (its mass scales the disturbances).
+  setObject(name: string, mass_kg: number): void {
+    this.object = { name, mass_kg };
+    this.updatePushInfo();
+  }
+
+  /// The impulse (N s) of a disturbance with velocity change `dv_mps` on the session's object.
+  impulse_Ns(dv_mps: number): number {
+    return impulseFor(this.object.mass_kg, dv_mps);
+  }
+
+  private updatePushInfo(): void {
+    const m = this.object.mass_kg;
+    this.pushInfo.push_Ns = m > 0 ? `${impulseFor(m, this.interaction.push_dv_mps).toFixed(3)} N s (${m} kg)` : '–';
+    this.pushInfoController?.updateDisplay();
   }
 
   private rebuildSession(scenarios: string[], objects: string[]): void {

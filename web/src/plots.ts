@@ -3,6 +3,10 @@
 // finger and arm joints (Fig. 11), and the loop's timing with its missed ticks. Buffers fill
 // from telemetry (and, at connect, from the hello's 10 s history); the plots redraw at display
 // rate when something new came in. Pausing freezes what is shown while the buffers keep filling.
+// Each plot has labelled axes with units, ticks formatted to their spacing, a legend whose
+// entries hide and show their series (click), and a note where a figure needs one; a plot that
+// does not apply to the session (the arm joints of a kinematic session) is left out. The plots
+// share the column's height.
 
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
@@ -19,7 +23,15 @@ export interface PlotSpec {
   id: string;
   title: string;
   unit: string;
+  /// The y axis label (with the unit).
+  yLabel: string;
   log: boolean;
+  /// A line under the title that says how to read the plot (also the title's tooltip).
+  note?: string;
+  /// The smallest span of the y axis (in the plot's unit): a flat series still gets readable ticks.
+  minSpan?: number;
+  /// Whether the plot applies to a session (default: yes).
+  applies?: (hello: Hello) => boolean;
   names: string[];
   /// A row of values from one telemetry frame (or timing frame for the timing plot).
   fromTelemetry?: (t: Telemetry) => (number | null)[];
@@ -44,6 +56,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'fig12',
       title: 'Fig. 12: ε_grasp and ε_contact',
       unit: '',
+      yLabel: 'ε (1, log)',
       log: true,
       names: ['eps_grasp', 'eps_contact', 'eps_contact (true pose)'],
       fromTelemetry: (t) => [t.eps.grasp, t.eps.contact, t.eps.contact_true],
@@ -53,6 +66,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'components',
       title: 'evaluation components',
       unit: '',
+      yLabel: 'component (1, log)',
       log: true,
       names: evalNames,
       fromTelemetry: (t) => evalNames.map((n) => t.eps[n] ?? null),
@@ -62,7 +76,14 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'distances',
       title: 'contact distances l_k',
       unit: 'mm',
+      yLabel: 'l_k (mm)',
       log: false,
+      minSpan: 2,
+      note:
+        'l_k = n_k·(x_k − o_k): from each pad point x_k to the nearest point o_k of the estimated object surface; ' +
+        '> 0 apart, 0 at contact. A touching pad of the default hand reads about 5 mm in a physical session: the ' +
+        'fingertip meets the object where the pad senses it, about 5 mm from the pad point x_k. In a kinematic hold ' +
+        'every pad sits on the surface, so all four lines lie at 0.',
       names: pads,
       fromTelemetry: (t) => pads.map((_, k) => mm(t.contact_distance_m[k])),
       historyColumns: pads.map(() => null), // the history is in metres: converted in prefill
@@ -71,7 +92,9 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'fingers',
       title: 'finger joints θ',
       unit: 'rad',
+      yLabel: 'θ (rad)',
       log: false,
+      minSpan: 0.02,
       names: fingerJoints,
       fromTelemetry: (t) => fingerJoints.map((_, i) => t.theta_rad[i] ?? null),
       historyColumns: fingerJoints.map((j) => `q_${j}`),
@@ -80,7 +103,11 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'arm',
       title: 'arm joints',
       unit: 'rad',
+      yLabel: 'q (rad)',
       log: false,
+      minSpan: 0.02,
+      // A kinematic session moves the hand alone: no arm joint angles.
+      applies: (h) => h.session.physics !== 'none' && arm.length > 0,
       names: arm.map((j) => j.name),
       fromTelemetry: (t) => armJointValues(arm, t.links),
     },
@@ -88,7 +115,10 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'timing',
       title: 'loop timing',
       unit: 'µs',
+      yLabel: 'time (µs)',
       log: false,
+      minSpan: 10,
+      note: 'per 1 ms tick: the mean cost, the lateness of its start (p50, p99), and the missed ticks so far (right axis)',
       names: ['tick cost (mean)', 'lateness p50', 'lateness p99', 'missed ticks'],
       fromTiming: (t) => [t.loop.tick_cost_mean_s * 1e6, t.loop.lateness_p50_s * 1e6, t.loop.lateness_p99_s * 1e6, t.loop.missed_ticks],
       rightAxis: [3],
@@ -123,48 +153,40 @@ export class Plots {
     this.container.innerHTML = '';
     this.plots = [];
     for (const spec of plotSpecs(hello)) {
+      if (spec.applies && !spec.applies(hello)) continue;
       const el = document.createElement('div');
       el.className = 'plot';
       el.dataset.plot = spec.id;
       this.container.appendChild(el);
       const buffer = new RollingBuffer(spec.names.length, CAPACITY, spec.log);
-      const right = new Set(spec.rightAxis ?? []);
-      const opts: uPlot.Options = {
-        title: spec.unit ? `${spec.title} (${spec.unit})` : spec.title,
-        width: Math.max(200, this.container.clientWidth - 8),
-        height: 150,
-        pxAlign: 0,
-        cursor: { drag: { x: false, y: false }, points: { size: 5 } },
-        legend: { show: true, live: true },
-        scales: {
-          x: { time: false },
-          y: spec.log ? { distr: 3, log: 10 } : { auto: true },
-          ...(right.size ? { r: { auto: true } } : {}),
-        },
-        axes: [
-          { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, values: (_u, vals) => vals.map((v) => `${v.toFixed(1)}`), size: 28 },
-          { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, size: 58, values: spec.log ? (_u, vals) => vals.map((v) => (v === null ? '' : v.toExponential(0))) : undefined },
-          ...(right.size ? [{ scale: 'r', side: 1, stroke: '#aab', grid: { show: false }, size: 44 } as uPlot.Axis] : []),
-        ],
-        series: [
-          { label: 't (s)', value: (_u, v) => (v === null || v === undefined ? '' : v.toFixed(3)) },
-          ...spec.names.map(
-            (name, i): uPlot.Series => ({
-              label: name,
-              stroke: palette[i % palette.length],
-              width: 1.4,
-              scale: right.has(i) ? 'r' : 'y',
-              spanGaps: false,
-              points: { show: false },
-              value: (_u, v) => (v === null || v === undefined ? '–' : spec.log ? v.toExponential(2) : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3)),
-            }),
-          ),
-        ],
-      };
-      const plot = new uPlot(opts, [[], ...spec.names.map(() => [])] as uPlot.AlignedData, el);
+      const plot = new uPlot(plotOptions(spec, this.width()), [[], ...spec.names.map(() => [])] as uPlot.AlignedData, el);
+      if (spec.note) {
+        const title = el.querySelector('.u-title') as HTMLElement | null;
+        if (title) title.title = spec.note;
+        const note = document.createElement('div');
+        note.className = 'plot-note';
+        note.textContent = spec.note;
+        title?.after(note);
+      }
       this.plots.push({ spec, buffer, plot, dirty: false, el, redraws: 0 });
     }
     this.prefill(hello);
+    this.resize();
+  }
+
+  /// The ids of the plots shown (automation).
+  ids(): string[] {
+    return this.plots.map((p) => p.spec.id);
+  }
+
+  /// Which series of a plot are shown (automation: the legend hides series).
+  seriesShown(id: string): Record<string, boolean> {
+    const p = this.plots.find((x) => x.spec.id === id);
+    return p ? Object.fromEntries(p.spec.names.map((n, i) => [n, p.plot.series[i + 1].show !== false])) : {};
+  }
+
+  private width(): number {
+    return Math.max(200, this.container.clientWidth - 8);
   }
 
   /// Fills the buffers from the hello's history (the last 10 s at 50 Hz), so that a tab that
@@ -268,8 +290,84 @@ export class Plots {
     return out;
   }
 
+  /// Shares the column's height between the plots (each at least MIN_PLOT_PX high).
   private resize(): void {
-    const w = Math.max(200, this.container.clientWidth - 8);
-    for (const p of this.plots) p.plot.setSize({ width: w, height: 150 });
+    const w = this.width();
+    const n = Math.max(1, this.plots.length);
+    const per = Math.floor(this.container.clientHeight / n);
+    for (const p of this.plots) {
+      // What the title, note and legend take besides the canvas.
+      const extra = Math.max(0, p.el.offsetHeight - p.plot.height);
+      const h = Math.max(MIN_PLOT_PX, per - extra - 6);
+      if (h !== p.plot.height || w !== p.plot.width) p.plot.setSize({ width: w, height: h });
+    }
   }
+}
+
+const MIN_PLOT_PX = 90;
+
+/// Tick labels with as many decimals as the tick spacing needs (no "0 0 0 0" on a narrow range).
+export function tickLabels(values: number[], log: boolean): string[] {
+  if (log) return values.map((v) => (v === null || v === undefined ? '' : v.toExponential(0)));
+  const finite = values.filter((v) => Number.isFinite(v));
+  let step = Infinity;
+  for (let i = 1; i < finite.length; ++i) step = Math.min(step, Math.abs(finite[i] - finite[i - 1]));
+  const decimals = Number.isFinite(step) && step > 0 ? Math.max(0, Math.min(6, -Math.floor(Math.log10(step) + 1e-9))) : 0;
+  return values.map((v) => (v === null || v === undefined ? '' : v.toFixed(decimals)));
+}
+
+/// A y range with at least `minSpan` around the data (uPlot's own for larger ranges).
+function rangeWithMinSpan(minSpan: number): uPlot.Range.Function {
+  return (_u, min, max) => {
+    if (min === null || max === null || !Number.isFinite(min) || !Number.isFinite(max)) return [-minSpan / 2, minSpan / 2];
+    if (max - min >= minSpan) {
+      const pad = 0.05 * (max - min);
+      return [min - pad, max + pad];
+    }
+    const mid = (min + max) / 2;
+    return [mid - minSpan / 2, mid + minSpan / 2];
+  };
+}
+
+const axisStyle = { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, labelFont: '11px system-ui, sans-serif', font: '10px system-ui, sans-serif' };
+
+/// The uPlot options of one plot: axes with labels and units, legend entries that toggle series.
+export function plotOptions(spec: PlotSpec, width: number): uPlot.Options {
+  const right = new Set(spec.rightAxis ?? []);
+  const fmt = (v: number | null | undefined) =>
+    v === null || v === undefined ? '–' : spec.log ? v.toExponential(2) : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3);
+  return {
+    title: spec.unit ? `${spec.title} (${spec.unit})` : spec.title,
+    width,
+    height: 120,
+    pxAlign: 0,
+    cursor: { drag: { x: false, y: false }, points: { size: 5 } },
+    legend: { show: true, live: true },
+    scales: {
+      x: { time: false },
+      y: spec.log ? { distr: 3, log: 10 } : spec.minSpan ? { range: rangeWithMinSpan(spec.minSpan) } : { auto: true },
+      ...(right.size ? { r: { range: rangeWithMinSpan(2) } } : {}),
+    },
+    axes: [
+      { ...axisStyle, label: 't (s)', labelSize: 16, size: 24, space: 50, values: (_u, vals) => tickLabels(vals, false) },
+      { ...axisStyle, label: spec.yLabel, labelSize: 16, size: 48, space: 24, values: (_u, vals) => tickLabels(vals, spec.log) },
+      ...(right.size
+        ? [{ ...axisStyle, scale: 'r', side: 1, grid: { show: false }, size: 40, label: spec.rightUnit ?? '', labelSize: 16, values: (_u: uPlot, vals: number[]) => tickLabels(vals, false) } as uPlot.Axis]
+        : []),
+    ],
+    series: [
+      { label: 't (s)', value: (_u, v) => (v === null || v === undefined ? '' : v.toFixed(3)) },
+      ...spec.names.map(
+        (name, i): uPlot.Series => ({
+          label: name,
+          stroke: palette[i % palette.length],
+          width: 1.4,
+          scale: right.has(i) ? 'r' : 'y',
+          spanGaps: false,
+          points: { show: false },
+          value: (_u, v) => fmt(v),
+        }),
+      ),
+    ],
+  };
 }

@@ -477,6 +477,8 @@ export function describeEvent(e: EventMessage, pads: ScenePad[] = []): string {
       return `${e.type} ${pads[v[0]]?.name ?? `pad ${v[0]}`}`;
     case 'push_applied':
       return `scenario push ${mag(v)} N s`;
+    case 'object_lost':
+      return 'object lost: it is neither in the hand nor on the table (reset brings it back)';
     default:
       return e.type.replace(/_/g, ' ');
   }

@@ -25,6 +25,17 @@ export type OverlayName = (typeof overlayNames)[number];
 
 const BACKGROUND = 0x1d2127;
 
+/// Camera presets (keys 0-3): where the camera sits relative to the focus point (between the
+/// arm's base and the object), world frame, metres. `front` faces the robot from the far side of
+/// the table (+x), `side` is the robot's right (-y), `top` looks down.
+export const cameraPresets = {
+  default: [0.6, -1.45, 0.5],
+  front: [1.75, 0.0, 0.45],
+  side: [0.0, -1.75, 0.3],
+  top: [-0.05, 0.0, 1.9],
+} as const;
+export type CameraPreset = keyof typeof cameraPresets;
+
 export const isUnsetPose = (p: Pose) => p.p[0] === 0 && p.p[1] === 0 && p.p[2] === 0 && p.q[0] === 1 && p.q[1] === 0 && p.q[2] === 0 && p.q[3] === 0;
 
 function setPose(o: THREE.Object3D, pose: Pose): void {
@@ -160,6 +171,13 @@ export class SceneView {
   private impulseLabel: Label;
   private hello: Hello | null = null;
   private framed = false;
+  private tableMesh: THREE.Mesh | null = null;
+  private focus = new THREE.Vector3(0.35, 0, 0.8);
+  /// Follow the hand: the camera and its target move with the palm.
+  follow = false;
+  private lastPalm: THREE.Vector3 | null = null;
+  /// The preset last chosen (null after the user orbits).
+  preset: CameraPreset | null = 'default';
   /// Grab point on the object (object frame) while a drag is shown, null otherwise.
   dragLocal: THREE.Vector3 | null = null;
   /// Force at which a pad shows full red (N).
@@ -187,6 +205,7 @@ export class SceneView {
     this.controls.target.set(0.35, 0, 0.8);
     this.controls.enableDamping = false;
     this.controls.update();
+    this.controls.addEventListener('start', () => (this.preset = null));
 
     this.scene.add(new THREE.HemisphereLight(0xe8eeff, 0x4a4238, 2.2));
     const sun = new THREE.DirectionalLight(0xffffff, 1.4);
@@ -323,6 +342,7 @@ export class SceneView {
     );
     table.position.set(t.centre_xy_m[0], t.centre_xy_m[1], t.height_m - t.half_extents_m[2]);
     table.name = 'table';
+    this.tableMesh = table;
     const tableLegs = new THREE.Mesh(
       new THREE.BoxGeometry(2 * t.half_extents_m[0] * 0.9, 2 * t.half_extents_m[1] * 0.9, t.height_m - 2 * t.half_extents_m[2]),
       new THREE.MeshStandardMaterial({ color: 0x4a4038, roughness: 0.9, transparent: true, opacity: 0.35 }),
@@ -450,10 +470,23 @@ export class SceneView {
     this.virtualObject.visible = t.approach_active;
     if (!this.framed) {
       // Between the arm's base and the object.
-      this.controls.target.set(0.6 * (t.object.p[0] ?? 0), 0.6 * (t.object.p[1] ?? 0), (t.object.p[2] ?? 0) + 0.05);
-      this.controls.update();
+      this.focus.set(0.6 * (t.object.p[0] ?? 0), 0.6 * (t.object.p[1] ?? 0), (t.object.p[2] ?? 0) + 0.05);
+      if (this.preset) this.setCameraPreset(this.preset);
+      else {
+        // The user has moved the camera: keep where it is, look at the new focus.
+        this.controls.target.copy(this.focus);
+        this.controls.update();
+      }
       this.framed = true;
     }
+    const palm = v3(t.palm.p);
+    if (this.follow && this.lastPalm) {
+      const d = palm.clone().sub(this.lastPalm);
+      this.camera.position.add(d);
+      this.controls.target.add(d);
+      this.controls.update();
+    }
+    this.lastPalm = palm;
 
     // Pads: world positions and normals from their links; colour by force.
     const pads = this.hello.scene.pads;
@@ -578,19 +611,52 @@ export class SceneView {
     return page ? { x: rect.left + x, y: rect.top + y } : { x, y };
   }
 
-  /// The page pixel position of the session's object (by name) or of a robot link.
+  /// Puts the camera at a preset around the focus point (between the arm's base and the object).
+  setCameraPreset(p: CameraPreset): void {
+    const o = cameraPresets[p];
+    this.controls.target.copy(this.focus);
+    this.camera.position.set(this.focus.x + o[0], this.focus.y + o[1], this.focus.z + o[2]);
+    this.controls.update();
+    this.preset = p;
+  }
+
+  /// The scene part a name stands for: 'object' (the session's object) or its name, 'table',
+  /// 'hand' (the palm link) or any robot link by name.
+  private partOf(name: string): THREE.Object3D | null {
+    if (this.objectMesh && (name === 'object' || name === this.objectMesh.name)) return this.objectMesh;
+    if (name === 'table') return this.tableMesh;
+    const link = name === 'hand' ? this.hello?.scene.robot.palm_link : name;
+    const li = link === undefined ? undefined : this.linkIndex.get(link);
+    return li === undefined ? null : this.linkGroups[li];
+  }
+
+  /// The page pixel position of a part (see partOf): its visual centre (a link frame often sits
+  /// at its joint); for the table, the centre of its top.
   screenPositionOf(name: string): { x: number; y: number } | null {
-    let world: THREE.Vector3 | null = null;
-    if (this.objectMesh && name === this.objectMesh.name) world = this.objectMesh.getWorldPosition(new THREE.Vector3());
-    else {
-      const li = this.linkIndex.get(name);
-      if (li !== undefined) {
-        // The link's visual centre (a link frame often sits at its joint).
-        const box = new THREE.Box3().setFromObject(this.linkGroups[li]);
-        world = box.isEmpty() ? this.linkGroups[li].getWorldPosition(new THREE.Vector3()) : box.getCenter(new THREE.Vector3());
-      }
+    const part = this.partOf(name);
+    if (!part) return null;
+    const box = new THREE.Box3().setFromObject(part);
+    const world = box.isEmpty() ? part.getWorldPosition(new THREE.Vector3()) : box.getCenter(new THREE.Vector3());
+    if (part === this.tableMesh) world.z = box.max.z;
+    return this.toPage(world);
+  }
+
+  /// The page pixel rectangle that a part's bounding box (its 8 corners) projects to, or null.
+  screenBoxOf(name: string): { left: number; top: number; right: number; bottom: number } | null {
+    const part = this.partOf(name);
+    if (!part) return null;
+    const box = new THREE.Box3().setFromObject(part);
+    if (box.isEmpty()) return null;
+    let out: { left: number; top: number; right: number; bottom: number } | null = null;
+    for (let i = 0; i < 8; ++i) {
+      const c = new THREE.Vector3(i & 1 ? box.max.x : box.min.x, i & 2 ? box.max.y : box.min.y, i & 4 ? box.max.z : box.min.z);
+      const p = this.toPage(c);
+      if (!p) return null;
+      out = out
+        ? { left: Math.min(out.left, p.x), top: Math.min(out.top, p.y), right: Math.max(out.right, p.x), bottom: Math.max(out.bottom, p.y) }
+        : { left: p.x, top: p.y, right: p.x, bottom: p.y };
     }
-    return world ? this.toPage(world) : null;
+    return out;
   }
 
   /// The object under a page point: the hit point (world) or null.

@@ -1,0 +1,54 @@
+// The help overlay (`?` or the ? button): every key and mouse action, from the tables in keys.ts.
+
+import { keyBindings, mouseBindings } from './keys';
+
+export class HelpOverlay {
+  private el: HTMLElement;
+
+  constructor(host: HTMLElement) {
+    this.el = document.createElement('div');
+    this.el.id = 'help';
+    this.el.hidden = true;
+    this.el.setAttribute('role', 'dialog');
+    this.el.setAttribute('aria-label', 'keys and mouse');
+    const box = document.createElement('div');
+    box.className = 'help-box';
+    const h = document.createElement('h2');
+    h.textContent = 'Keys and mouse';
+    box.appendChild(h);
+    box.appendChild(this.table('keys', keyBindings.map((b) => [b.label, b.help])));
+    box.appendChild(this.table('mouse (in the 3D view)', mouseBindings.map((b) => [b.label, b.help])));
+    const foot = document.createElement('p');
+    foot.textContent = 'Press ? or click anywhere to close. The header buttons do the same as the keys; the panel on the left sets parameters and disturbance sizes.';
+    box.appendChild(foot);
+    this.el.appendChild(box);
+    this.el.onclick = () => this.close();
+    host.appendChild(this.el);
+  }
+
+  private table(caption: string, rows: string[][]): HTMLTableElement {
+    const t = document.createElement('table');
+    const c = t.createCaption();
+    c.textContent = caption;
+    for (const [k, v] of rows) {
+      const tr = t.insertRow();
+      const th = document.createElement('th');
+      const kbd = document.createElement('kbd');
+      kbd.textContent = k;
+      th.appendChild(kbd);
+      tr.appendChild(th);
+      tr.insertCell().textContent = v;
+    }
+    return t;
+  }
+
+  get isOpen(): boolean {
+    return !this.el.hidden;
+  }
+  toggle(): void {
+    this.el.hidden = !this.el.hidden;
+  }
+  close(): void {
+    this.el.hidden = true;
+  }
+}
