@@ -115,14 +115,17 @@ test('the plots advance at display rate', async () => {
   const a = await g(page, () => ({ t: window.graspd.plots.lastTimes(), r: window.graspd.plots.redraws, c: window.graspd.plots.redrawCounts() }));
   await sleep(4000);
   const b = await g(page, () => ({ t: window.graspd.plots.lastTimes(), r: window.graspd.plots.redraws, c: window.graspd.plots.redrawCounts() }));
-  for (const id of ['fig12', 'components', 'distances', 'fingers', 'arm', 'timing']) {
+  // A kinematic session has no arm-joint plot (the arm does not move there).
+  const ids = await g(page, () => window.graspd.plots.ids());
+  assert.deepEqual(ids, ['fig12', 'components', 'distances', 'fingers', 'timing']);
+  for (const id of ids) {
     assert.ok(b.t[id] > a.t[id], `plot ${id} advanced (${a.t[id]} -> ${b.t[id]})`);
     assert.ok(b.c[id] > a.c[id], `plot ${id} was redrawn (${a.c[id]} -> ${b.c[id]})`);
   }
-  assert.ok(b.r - a.r >= 6, `plots redrawn in 3 s: ${b.r - a.r}`);
+  assert.ok(b.r - a.r >= 5, `plots redrawn in 4 s: ${b.r - a.r}`);
   const legend = await page.locator('[data-plot="fig12"] .u-legend .u-series:nth-child(2) .u-value').textContent();
   assert.match(legend, /e[-+][0-9]+/, `the legend shows the newest eps_grasp: ${legend}`);
-  assert.equal(await page.locator('.plot canvas').count() >= 6, true);
+  assert.equal(await page.locator('.plot canvas').count() >= 5, true);
   // Pausing the plots freezes them; the session goes on.
   await page.click('#btn-plots');
   const f1 = await g(page, () => window.graspd.plots.lastTimes().fig12);
@@ -265,7 +268,10 @@ test('Shift+click applies an impulse at the clicked point; move object teleports
   const recent = (await serverSnapshot()).recent_events.filter((e) => e.type === 'impulse');
   assert.ok(recent.length >= 1);
   const v = recent.at(-1).values;
-  assert.ok(Math.abs(Math.hypot(v[0], v[1], v[2]) - 0.3) < 1e-9, `the panel's 0.3 N s: ${v}`);
+  // The panel's Shift+click Δv times the object's mass.
+  const { click_dv_mps } = await g(page, () => window.graspd.disturbances);
+  const mass = hello.scene.objects.find((o) => o.name === hello.scene.object).mass_kg;
+  assert.ok(Math.abs(Math.hypot(v[0], v[1], v[2]) - mass * click_dv_mps) < 1e-9, `the panel's ${click_dv_mps} m/s × ${mass} kg: ${v}`);
   assert.ok((await telemetry(page)).disturbance.count >= count0);
   // The button's own handler, and the object position it started from, in one task of the page.
   const p0 = await page.evaluate(() => { const p = window.graspd.lastTelemetry.object.p; document.getElementById('btn-move').click(); return p; });

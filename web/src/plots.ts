@@ -11,6 +11,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { armJointValues, armJoints } from './kinematics';
+import { rangeWithMinSpan, tickLabels } from './axes';
 import { RollingBuffer } from './plotbuffer';
 import type { Hello, SceneJoint, Telemetry, Timing } from './protocol';
 
@@ -305,29 +306,6 @@ export class Plots {
 }
 
 const MIN_PLOT_PX = 90;
-
-/// Tick labels with as many decimals as the tick spacing needs (no "0 0 0 0" on a narrow range).
-export function tickLabels(values: number[], log: boolean): string[] {
-  if (log) return values.map((v) => (v === null || v === undefined ? '' : v.toExponential(0)));
-  const finite = values.filter((v) => Number.isFinite(v));
-  let step = Infinity;
-  for (let i = 1; i < finite.length; ++i) step = Math.min(step, Math.abs(finite[i] - finite[i - 1]));
-  const decimals = Number.isFinite(step) && step > 0 ? Math.max(0, Math.min(6, -Math.floor(Math.log10(step) + 1e-9))) : 0;
-  return values.map((v) => (v === null || v === undefined ? '' : v.toFixed(decimals)));
-}
-
-/// A y range with at least `minSpan` around the data (uPlot's own for larger ranges).
-function rangeWithMinSpan(minSpan: number): uPlot.Range.Function {
-  return (_u, min, max) => {
-    if (min === null || max === null || !Number.isFinite(min) || !Number.isFinite(max)) return [-minSpan / 2, minSpan / 2];
-    if (max - min >= minSpan) {
-      const pad = 0.05 * (max - min);
-      return [min - pad, max + pad];
-    }
-    const mid = (min + max) / 2;
-    return [mid - minSpan / 2, mid + minSpan / 2];
-  };
-}
 
 const axisStyle = { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, labelFont: '11px system-ui, sans-serif', font: '10px system-ui, sans-serif' };
 
