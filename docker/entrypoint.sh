@@ -8,7 +8,8 @@
 # a browser without the token watches read-only. GRASPD_ALLOW_ORIGIN (space-separated) adds
 # --allow-origin for each: the WebSocket Origin allow-list otherwise admits only
 # http://localhost:8080 and http://127.0.0.1:8080 (the container's port), so a browser behind
-# another port mapping (-p 9000:8080) or a host name needs e.g. GRASPD_ALLOW_ORIGIN=http://myhost:9000.
+# another port mapping (-p 9000:8080) or a host name needs e.g. GRASPD_ALLOW_ORIGIN=http://myhost:9000
+# (the list replaces the default: name http://localhost:8080 too if that is used as well).
 set -euo pipefail
 
 case "${1:-serve}" in

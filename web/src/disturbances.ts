@@ -14,9 +14,10 @@ export interface DisturbanceSettings {
   click_dv_mps: number;
 }
 
-/// The defaults. A held 0.1 kg sphere (lift, seeds 1-3) stays in the hand after a 0.3 m/s push
-/// (0.03 N s); the lift scenario's own push at 3.5 s is 0.04 N s (0.4 m/s on the sphere). The old
-/// fixed 0.4 N s (4 m/s on the sphere) knocked it out of the hand.
+/// The defaults. The held 0.1 kg sphere of the lift (pushed sideways at 6 s, one run each) stays in
+/// the hand after 0.3, 0.5 and 1 m/s (its place in the grip moves 2-7 mm), falls onto the table
+/// after 2 m/s and off it after 4 m/s (the old fixed 0.4 N s). The lift scenario's own push at
+/// 3.5 s is 0.04 N s (0.4 m/s on the sphere).
 export const defaultDisturbances: DisturbanceSettings = { push_dv_mps: 0.3, random_dv_mps: 0.3, click_dv_mps: 0.3 };
 
 /// The impulse (N s) that changes the velocity of an object of `mass_kg` by `dv_mps`.

@@ -104,7 +104,7 @@ export class Panel {
       const c = inter.add(this.interaction, key, 0.01, 3, 0.01).name(name).onChange(() => this.updatePushInfo());
       c.domElement.title = help;
     };
-    dv('push_dv_mps', 'push Δv (m/s)', 'the push button (P): an impulse of mass × Δv sideways (+y). The default 0.3 m/s is one the default grasp of the sphere survives; the lift scenario pushes 0.4 m/s at 3.5 s; 4 m/s (the old 0.4 N s) knocks the sphere out of the hand.');
+    dv('push_dv_mps', 'push Δv (m/s)', 'the push button (P): an impulse of mass × Δv sideways (+y). On the held sphere of the lift (0.1 kg, measured at 6 s, one run each): 0.3, 0.5 and 1 m/s leave it in the hand (it moves 2-7 mm in the grip); 2 m/s knocks it out onto the table; 4 m/s (the old fixed 0.4 N s) throws it off the table. The lift scenario itself pushes 0.04 N s (0.4 m/s) at 3.5 s.');
     dv('random_dv_mps', 'random Δv (m/s)', 'the random disturbance (R): mass × Δv in a random direction');
     dv('click_dv_mps', 'Shift+click Δv (m/s)', 'Shift+click on the object: mass × Δv along the view ray at the clicked point');
     this.pushInfoController = inter.add(this.pushInfo, 'push_Ns').name('push is').disable();
@@ -116,6 +116,7 @@ export class Panel {
     inter.close();
     const ov = this.gui.addFolder('Overlays');
     for (const name of overlayNames) ov.add(this.overlays, name).onChange((on: boolean) => this.actions.overlay(name, on));
+    ov.close();
     const all = this.gui.addFolder('All parameters');
     const byPrefix = new Map<string, ParamSpec[]>();
     for (const s of specs) {

@@ -27,8 +27,9 @@ export interface PlotSpec {
   /// The y axis label (with the unit).
   yLabel: string;
   log: boolean;
-  /// A line under the title that says how to read the plot (also the title's tooltip).
+  /// How to read the plot: the title's tooltip; `noteShort`, if given, is shown under the title.
   note?: string;
+  noteShort?: string;
   /// The smallest span of the y axis (in the plot's unit): a flat series still gets readable ticks.
   minSpan?: number;
   /// Whether the plot applies to a session (default: yes).
@@ -67,7 +68,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       id: 'components',
       title: 'evaluation components',
       unit: '',
-      yLabel: 'component (1, log)',
+      yLabel: 'ε_i (1, log)',
       log: true,
       names: evalNames,
       fromTelemetry: (t) => evalNames.map((n) => t.eps[n] ?? null),
@@ -85,6 +86,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
         '> 0 apart, 0 at contact. A touching pad of the default hand reads about 5 mm in a physical session: the ' +
         'fingertip meets the object where the pad senses it, about 5 mm from the pad point x_k. In a kinematic hold ' +
         'every pad sits on the surface, so all four lines lie at 0.',
+      noteShort: '≈ 5 mm on a touching pad: the pad point x_k lies 5 mm from where the fingertip touches (hover the title)',
       names: pads,
       fromTelemetry: (t) => pads.map((_, k) => mm(t.contact_distance_m[k])),
       historyColumns: pads.map(() => null), // the history is in metres: converted in prefill
@@ -119,7 +121,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       yLabel: 'time (µs)',
       log: false,
       minSpan: 10,
-      note: 'per 1 ms tick: the mean cost, the lateness of its start (p50, p99), and the missed ticks so far (right axis)',
+      note: 'per 1 ms tick: the mean cost, the lateness of its start (p50, p99), and the missed ticks so far (right axis, ticks)',
       names: ['tick cost (mean)', 'lateness p50', 'lateness p99', 'missed ticks'],
       fromTiming: (t) => [t.loop.tick_cost_mean_s * 1e6, t.loop.lateness_p50_s * 1e6, t.loop.lateness_p99_s * 1e6, t.loop.missed_ticks],
       rightAxis: [3],
@@ -164,10 +166,13 @@ export class Plots {
       if (spec.note) {
         const title = el.querySelector('.u-title') as HTMLElement | null;
         if (title) title.title = spec.note;
-        const note = document.createElement('div');
-        note.className = 'plot-note';
-        note.textContent = spec.note;
-        title?.after(note);
+        if (spec.noteShort) {
+          const note = document.createElement('div');
+          note.className = 'plot-note';
+          note.textContent = spec.noteShort;
+          note.title = spec.note;
+          title?.after(note);
+        }
       }
       this.plots.push({ spec, buffer, plot, dirty: false, el, redraws: 0 });
     }
