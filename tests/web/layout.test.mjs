@@ -54,16 +54,17 @@ for (const [width, height] of [[1280, 720], [1920, 1080]]) {
     const tab = await openPage(browser, `${server.url}/?physics=none&scenario=hold`, { width, height });
     const { page, problems } = tab;
     const fig = (figures[`${width}x${height}`] = {});
+    let id = null;
     try {
-      await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry?.t_s > 0.5, null, { timeout: 120000 });
+      // Software GL on a loaded 2-core machine: a 1920x1080 page can take minutes to start.
+      await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry?.t_s > 0.5, null, { timeout: 300000 });
       await page.waitForFunction((f) => window.graspd.frames > f + 2, await g(page, () => window.graspd.frames), { timeout: 60000 });
-      const id = await g(page, () => window.graspd.sessionId);
+      id = await g(page, () => window.graspd.sessionId);
 
       // The header is one row: nothing wraps, nothing is cut off.
       const bar = await g(page, () => {
         const b = document.getElementById('bar');
-        const tops = new Set([...b.children].filter((c) => c.offsetWidth > 0).map((c) => Math.round(c.getBoundingClientRect().top / 4)));
-        return { height: b.getBoundingClientRect().height, scroll: b.scrollWidth, client: b.clientWidth, rows: tops.size };
+        return { height: b.getBoundingClientRect().height, scroll: b.scrollWidth, client: b.clientWidth };
       });
       fig.header = bar;
       assert.ok(bar.height <= 40, `the header is one row: ${bar.height} px high`);
@@ -79,7 +80,7 @@ for (const [width, height] of [[1280, 720], [1920, 1080]]) {
       assert.deepEqual(plots.ids, ['fig12', 'components', 'distances', 'fingers', 'timing']);
       assert.ok(plots.scroll <= plots.client + 2, `all ${plots.ids.length} plots are visible: ${plots.scroll} px in ${plots.client}`);
       const labels = await page.locator('[data-plot="distances"]').evaluate((el) => ({ note: el.querySelector('.plot-note')?.textContent ?? '' }));
-      assert.match(labels.note, /5 mm/, 'the distance plot explains the 5 mm of a touching pad');
+      assert.match(labels.note, /5 mm/, "the distance plot explains the 5 mm of a touching pad");
 
       // A legend entry hides its series.
       await page.locator('[data-plot="fig12"] .u-legend .u-series').nth(1).click();
@@ -141,9 +142,10 @@ for (const [width, height] of [[1280, 720], [1920, 1080]]) {
       assert.equal(await page.locator('#messages li', { hasText: /^paused/ }).count(), 0, 'the events filter hides it');
       await page.click('#message-filters button[data-kind="event"]');
       assert.deepEqual(problems, []);
-      await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
     } finally {
       await tab.context.close();
+      // A failed test must not leave its session running under the next ones.
+      if (id) await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
     }
   });
 }
@@ -151,9 +153,10 @@ for (const [width, height] of [[1280, 720], [1920, 1080]]) {
 test('the default push (a velocity change scaled by the mass) keeps the held sphere in the hand', async () => {
   const tab = await openPage(browser, `${server.url}/`, { width: 1280, height: 720 });
   const { page, problems } = tab;
+  let id = null;
   try {
-    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
-    const id = await g(page, () => window.graspd.sessionId);
+    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 300000 });
+    id = await g(page, () => window.graspd.sessionId);
     const detail = (await getJson(`${server.api}/sessions/${id}`)).json;
     assert.equal(detail.physics, 'ode');
     assert.equal(detail.object, 'sphere');
@@ -181,8 +184,8 @@ test('the default push (a velocity change scaled by the mass) keeps the held sph
     assert.equal(lost.length, 0, 'no object_lost event');
     await screenshot(page, 'push-held');
     assert.deepEqual(problems, []);
-    await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
   } finally {
     await tab.context.close();
+    if (id) await fetch(`${server.api}/sessions/${id}`, { method: 'DELETE' });
   }
 });

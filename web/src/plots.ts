@@ -155,14 +155,15 @@ export class Plots {
     for (const p of this.plots) p.plot.destroy();
     this.container.innerHTML = '';
     this.plots = [];
-    for (const spec of plotSpecs(hello)) {
-      if (spec.applies && !spec.applies(hello)) continue;
+    const specs = plotSpecs(hello).filter((spec) => !spec.applies || spec.applies(hello));
+    for (const [i, spec] of specs.entries()) {
       const el = document.createElement('div');
       el.className = 'plot';
       el.dataset.plot = spec.id;
       this.container.appendChild(el);
       const buffer = new RollingBuffer(spec.names.length, CAPACITY, spec.log);
-      const plot = new uPlot(plotOptions(spec, this.width()), [[], ...spec.names.map(() => [])] as uPlot.AlignedData, el);
+      // Every plot shares the time axis: its label "t (s)" under the last one only.
+      const plot = new uPlot(plotOptions(spec, this.width(), i === specs.length - 1), [[], ...spec.names.map(() => [])] as uPlot.AlignedData, el);
       if (spec.note) {
         const title = el.querySelector('.u-title') as HTMLElement | null;
         if (title) title.title = spec.note;
@@ -310,12 +311,12 @@ export class Plots {
   }
 }
 
-const MIN_PLOT_PX = 90;
+const MIN_PLOT_PX = 72;
 
 const axisStyle = { stroke: '#aab', grid: { stroke: '#2c3138' }, ticks: { stroke: '#2c3138' }, labelFont: '11px system-ui, sans-serif', font: '10px system-ui, sans-serif' };
 
 /// The uPlot options of one plot: axes with labels and units, legend entries that toggle series.
-export function plotOptions(spec: PlotSpec, width: number): uPlot.Options {
+export function plotOptions(spec: PlotSpec, width: number, timeLabel = true): uPlot.Options {
   const right = new Set(spec.rightAxis ?? []);
   const fmt = (v: number | null | undefined) =>
     v === null || v === undefined ? '–' : spec.log ? v.toExponential(2) : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3);
@@ -332,7 +333,7 @@ export function plotOptions(spec: PlotSpec, width: number): uPlot.Options {
       ...(right.size ? { r: { range: rangeWithMinSpan(2) } } : {}),
     },
     axes: [
-      { ...axisStyle, label: 't (s)', labelSize: 16, size: 24, space: 50, values: (_u, vals) => tickLabels(vals, false) },
+      { ...axisStyle, ...(timeLabel ? { label: 'session time t (s)', labelSize: 14 } : { labelSize: 0 }), size: 20, space: 50, values: (_u, vals) => tickLabels(vals, false) },
       { ...axisStyle, label: spec.yLabel, labelSize: 16, size: 48, space: 24, values: (_u, vals) => tickLabels(vals, spec.log) },
       ...(right.size
         ? [{ ...axisStyle, scale: 'r', side: 1, grid: { show: false }, size: 40, label: spec.rightUnit ?? '', labelSize: 16, values: (_u: uPlot, vals: number[]) => tickLabels(vals, false) } as uPlot.Axis]
