@@ -333,7 +333,7 @@ export function plotOptions(spec: PlotSpec, width: number, timeLabel = true): uP
       ...(right.size ? { r: { range: rangeWithMinSpan(2) } } : {}),
     },
     axes: [
-      { ...axisStyle, ...(timeLabel ? { label: 'session time t (s)', labelSize: 14 } : { labelSize: 0 }), size: 20, space: 50, values: (_u, vals) => tickLabels(vals, false) },
+      { ...axisStyle, ...(timeLabel ? { label: 'session time t (s)', labelSize: 14 } : { labelSize: 0 }), size: 26, space: 50, values: (_u, vals) => tickLabels(vals, false) },
       { ...axisStyle, label: spec.yLabel, labelSize: 16, size: 48, space: 24, values: (_u, vals) => tickLabels(vals, spec.log) },
       ...(right.size
         ? [{ ...axisStyle, scale: 'r', side: 1, grid: { show: false }, size: 40, label: spec.rightUnit ?? '', labelSize: 16, values: (_u: uPlot, vals: number[]) => tickLabels(vals, false) } as uPlot.Axis]
