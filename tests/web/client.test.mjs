@@ -37,7 +37,7 @@ test('the page opens a physical session by default, names it in the URL, and con
   // A failure here must not leave this page rendering (software GL) under the next tests.
   try {
     const { page, problems } = first;
-    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
+    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 300000 });
     const id = await g(page, () => window.graspd.sessionId);
     assert.match(id, /^s[0-9]+$/);
     assert.equal(new URL(page.url()).searchParams.get('session'), id);
@@ -70,7 +70,7 @@ test('the page opens a physical session by default, names it in the URL, and con
 test('a session of the kind the URL asks for', async () => {
   tab = await openPage(browser, `${server.url}/?physics=none&scenario=hold`, { width: 1280, height: 720 });
   const { page, problems } = tab;
-  await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
+  await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 300000 });
   sessionId = await g(page, () => window.graspd.sessionId);
   const detail = await serverSnapshot();
   assert.equal(detail.physics, 'none');

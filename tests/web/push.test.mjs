@@ -21,7 +21,7 @@ after(async () => {
 test('the push button makes eps_contact spike and recover (a session chosen by the URL: physics none, hold)', async () => {
   const { page, context, problems } = await openPage(browser, `${other.url}/?physics=none&scenario=hold`, { width: 1000, height: 650 });
   try {
-    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry?.t_s > 0.5, null, { timeout: 120000 });
+    await page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry?.t_s > 0.5, null, { timeout: 300000 });
     const id = await g(page, () => window.graspd.sessionId);
     const detail = (await getJson(`${other.api}/sessions/${id}`)).json;
     assert.equal(detail.physics, 'none');

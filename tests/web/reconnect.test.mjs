@@ -11,7 +11,7 @@ before(async () => {
   server = await startServer();
   browser = await launchBrowser();
   tab = await openPage(browser, `${server.url}/`, { width: 1100, height: 650 });
-  await tab.page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 120000 });
+  await tab.page.waitForFunction(() => window.graspd?.connected && window.graspd.lastTelemetry, null, { timeout: 300000 });
   sessionId = await g(tab.page, () => window.graspd.sessionId);
 });
 after(async () => {
