@@ -44,7 +44,9 @@ test('the push button makes eps_contact spike and recover (a session chosen by t
     const baseline = Math.max(...before), peak = Math.max(...after), settled = Math.max(...end);
     figures.push = { eps_contact_before: baseline, eps_contact_peak: peak, eps_contact_1s_after: settled, samples: samples.length };
     assert.ok(before.length > 3 && after.length > 3 && end.length > 3, `enough samples: ${before.length}, ${after.length}, ${end.length}`);
-    assert.ok(peak > 10 * baseline && peak > 1e-7, `eps_contact spikes: ${baseline} -> ${peak}`);
+    // The default push is a velocity change of 0.3 m/s (0.03 N s on the 0.1 kg sphere): eps_contact
+    // rises from about 1e-18 to about 1e-9.
+    assert.ok(peak > 1000 * baseline && peak > 1e-12, `eps_contact spikes: ${baseline} -> ${peak}`);
     assert.ok(settled < 0.1 * peak, `and recovers: peak ${peak}, 1 s later ${settled}`);
     await screenshot(page, 'push');
     assert.deepEqual(problems, []);
