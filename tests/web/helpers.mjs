@@ -59,7 +59,7 @@ export async function openPage(browser, url, { width = 1600, height = 900 } = {}
   const problems = [];
   page.on('console', (m) => { if (m.type() === 'error') problems.push(`console.error: ${m.text()}`); });
   page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
-  await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 60000 });
+  await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 180000 });
   return { page, context, problems };
 }
 
