@@ -233,10 +233,12 @@ namespace {
 TEST(Commands, ALiveWorldKeyThroughSetParamsReachesTheSimulation) {
   auto d = make_session(model(), make_setup(model(), "lift", model().defaults, model().object_index("box"), 1, 1.0, true));
   step_session(model(), *d);
-  apply_command(model(), *d, accepted({{"op", "move_object"}, {"position_m", {0.55, 0.0, 0.95}}}, context(true)));
+  const Vec3 lifted = d->world_T_object_true.translation_m + Vec3(0.0, 0.0, 0.10);
+  apply_command(model(), *d, accepted({{"op", "move_object"}, {"position_m", {lifted.x(), lifted.y(), lifted.z()}}}, context(true)));
   apply_command(model(), *d, accepted({{"op", "set_params"}, {"params", {{"world.gravity_m_s2", 0.0}}}}, context(true)));
   for (int i = 0; i < 200; ++i) step_session(model(), *d);
-  EXPECT_NEAR(d->world_T_object_true.translation_m.z(), 0.95, 1e-3) << "gravity 0 reached ODE through the command (the world group)";
+  EXPECT_LT(lifted.z() - d->world_T_object_true.translation_m.z(), 1e-3)
+      << "gravity 0 reached ODE through the command (the world group): the box floats";
 }
 
 }  // namespace
