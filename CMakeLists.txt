@@ -27,6 +27,9 @@ pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 find_library(QHULL_R qhull_r REQUIRED)
 find_path(QHULL_INCLUDE libqhull_r/libqhull_r.h REQUIRED)
+# HACD (convex decomposition of non-convex meshes), from Debian's libbullet-extras-dev.
+find_library(HACD_LIB HACD REQUIRED)
+find_path(HACD_INCLUDE HACD/hacdHACD.h PATH_SUFFIXES bullet REQUIRED)
 
 # Where the assets live, for the binaries run from the build tree.
 set(GRASPD_ASSET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/assets")

@@ -8,6 +8,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev libode-dev liburdfdom-dev libassimp-dev libfcl-dev libqhull-dev
+  libbullet-extras-dev  # HACD: convex decomposition of non-convex object meshes
   libboost-dev libboost-system-dev libboost-filesystem-dev libboost-program-options-dev
   nlohmann-json3-dev libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -155,7 +155,11 @@ json shape_json(const Shape& shape) {
         else if constexpr (std::is_same_v<S, Capsule>)
           return {{"type", "capsule"}, {"radius_m", s.radius_m}, {"half_length_m", s.half_length_m}};
         else if constexpr (std::is_same_v<S, Ellipsoid>) return {{"type", "ellipsoid"}, {"radii_m", vec_json(s.radii_m)}};
-        else {
+        else if constexpr (std::is_same_v<S, ConvexParts>) {  // a non-convex mesh: its hull, and how many parts
+          json j = shape_json(Shape(s.hull));
+          j["convex_parts"] = s.parts.size();
+          return j;
+        } else {
           json v = json::array(), t = json::array();
           for (const Vec3& p : s.vertices_m) v.push_back(vec_json(p));
           for (const auto& tri : s.triangles) t.push_back({tri[0], tri[1], tri[2]});

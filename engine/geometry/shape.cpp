@@ -2,6 +2,8 @@
 // convex hulls with qhull and mesh loading with assimp.
 #include "engine/geometry/shape.hpp"
 
+#include "engine/geometry/decomposition.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -553,7 +555,71 @@ ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* s
 
 double hull_volume(const ConvexHull& h) { return solid_moments(h.vertices_m, h.triangles).volume; }
 
+/// Signed distance of x to a convex hull's solid, at most its true value: the largest plane
+/// distance (exact inside; outside, at most the distance).
+double hull_plane_bound(const ConvexHull& h, const Vec3& x) {
+  double s = -kInf;
+  for (std::size_t k = 0; k < h.plane_normals.size(); ++k) s = std::max(s, h.plane_normals[k].dot(x) - h.plane_offsets_m[k]);
+  return s;
+}
+
 }  // namespace
+
+SurfacePoint nearest_surface_point_parts(const ConvexParts& c, const Vec3& x) {
+  const std::size_t n = c.parts.size();
+  if (n == 0) return nearest_hull(c.hull, x);
+  const bool spheres = c.part_spheres_m.size() == n;
+  // Outside every part: the nearest point over the parts (a part's sphere skips it when even
+  // its sphere is farther than the best so far).
+  SurfacePoint best;
+  best.signed_distance_m = kInf;
+  bool inside_any = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (spheres && best.signed_distance_m < kInf) {
+      const Eigen::Vector4d& ball = c.part_spheres_m[i];
+      if ((x - ball.head<3>()).norm() - ball[3] >= best.signed_distance_m) continue;
+    }
+    const SurfacePoint sp = nearest_hull(c.parts[i], x);
+    if (sp.signed_distance_m <= 0.0) inside_any = true;
+    if (sp.signed_distance_m < best.signed_distance_m) best = sp;
+  }
+  if (!inside_any) return best;
+  // Inside: the nearest point of the parts' triangles that lies on the union's surface, i.e.
+  // just outside it along the face normal lies in no other part (a cut face between two parts
+  // is not the surface, an edge where two parts meet is). It is at least as far as the deepest
+  // part's nearest face. That part's answer (the union's signed-distance bound) when none
+  // qualifies.
+  const double size_m = std::max(bounding_radius_m(c.hull), 1e-9);
+  const double epsilon = 1e-7 * size_m;
+  double best_d = kInf;
+  SurfacePoint surface = best;
+  for (std::size_t i = 0; i < n; ++i) {
+    const ConvexHull& part = c.parts[i];
+    const bool spheres_ok = part.triangle_spheres_m.size() == part.triangles.size();
+    for (std::size_t k = 0; k < part.triangles.size() && k < part.plane_normals.size(); ++k) {
+      if (spheres_ok) {
+        const Eigen::Vector4d& ball = part.triangle_spheres_m[k];
+        if ((x - ball.head<3>()).norm() - ball[3] >= best_d) continue;
+      }
+      const Eigen::Vector3i& t = part.triangles[k];
+      bool interior = false;
+      const Vec3 o = closest_on_triangle(x, part.vertices_m[static_cast<std::size_t>(t[0])],
+                                         part.vertices_m[static_cast<std::size_t>(t[1])],
+                                         part.vertices_m[static_cast<std::size_t>(t[2])], interior);
+      const double d = (x - o).norm();
+      if (d >= best_d) continue;
+      const Vec3 probe = o + epsilon * part.plane_normals[k];
+      bool covered = false;
+      for (std::size_t j = 0; j < n && !covered; ++j)
+        covered = j != i && hull_plane_bound(c.parts[j], probe) < -0.5 * epsilon;
+      if (covered) continue;
+      best_d = d;
+      const Vec3 normal = interior || d <= epsilon ? part.plane_normals[k] : Vec3((o - x) / d);
+      surface = {o, normal, normal.dot(x - o)};
+    }
+  }
+  return surface;
+}
 
 // -----------------------------------------------------------------------------------------------
 
@@ -566,6 +632,7 @@ SurfacePoint nearest_surface_point(const Shape& shape, const Vec3& x_m) {
     SurfacePoint operator()(const Capsule& c) const { return nearest_capsule(c, x); }
     SurfacePoint operator()(const Ellipsoid& e) const { return nearest_ellipsoid(e, x); }
     SurfacePoint operator()(const ConvexHull& h) const { return nearest_hull(h, x); }
+    SurfacePoint operator()(const ConvexParts& c) const { return nearest_surface_point_parts(c, x); }
   };
   return std::visit(Visitor{x_m}, shape);
 }
@@ -585,6 +652,7 @@ double volume_m3(const Shape& shape) {
     }
     double operator()(const Ellipsoid& e) const { return 4.0 / 3.0 * kPi * e.radii_m.prod(); }
     double operator()(const ConvexHull& h) const { return hull_volume(h); }
+    double operator()(const ConvexParts& c) const { return c.volume_m3; }
   };
   return std::visit(Visitor{}, shape);
 }
@@ -630,6 +698,10 @@ Mat3 inertia_kg_m2(const Shape& shape, double mass_kg) {
       if (!(mo.volume > 0.0)) return Mat3::Zero();
       return inertia_from_second(mo.second, mo.volume, m);
     }
+    Mat3 operator()(const ConvexParts& c) const {
+      if (!(c.volume_m3 > 0.0)) return Mat3::Zero();
+      return inertia_from_second(c.second_moment_m5, c.volume_m3, m);
+    }
   };
   return std::visit(Visitor{mass_kg}, shape);
 }
@@ -646,6 +718,7 @@ double bounding_radius_m(const Shape& shape) {
       for (const Vec3& v : h.vertices_m) r2 = std::max(r2, v.squaredNorm());
       return std::sqrt(r2);
     }
+    double operator()(const ConvexParts& c) const { return (*this)(c.hull); }
   };
   return std::visit(Visitor{}, shape);
 }
@@ -664,6 +737,8 @@ double characteristic_radius_m(const Shape& shape) {
     double operator()(const ConvexHull& h) const {
       return std::cbrt(3.0 * std::max(0.0, hull_volume(h)) / (4.0 * kPi));
     }
+    /// The size of the whole (its hull), which is what a hand spans.
+    double operator()(const ConvexParts& c) const { return (*this)(c.hull); }
   };
   return std::visit(Visitor{}, shape);
 }
@@ -672,15 +747,24 @@ ConvexHull convex_hull(const std::vector<Vec3>& points_m) {
   return convex_hull_impl(points_m, nullptr);
 }
 
-Vec3 centre_hull(ConvexHull& hull) {
-  const Moments m = solid_moments(hull.vertices_m, hull.triangles);
-  if (!(m.volume > 0.0)) return Vec3::Zero();
-  const Vec3 c = m.first / m.volume;
+namespace {
+
+/// Subtracts `c` from every vertex of the hull, keeping its planes and spheres.
+void shift_hull(ConvexHull& hull, const Vec3& c) {
   for (Vec3& v : hull.vertices_m) v -= c;
   for (std::size_t k = 0; k < hull.plane_offsets_m.size() && k < hull.plane_normals.size(); ++k) {
     hull.plane_offsets_m[k] -= hull.plane_normals[k].dot(c);
   }
   for (Eigen::Vector4d& ball : hull.triangle_spheres_m) ball.head<3>() -= c;
+}
+
+}  // namespace
+
+Vec3 centre_hull(ConvexHull& hull) {
+  const Moments m = solid_moments(hull.vertices_m, hull.triangles);
+  if (!(m.volume > 0.0)) return Vec3::Zero();
+  const Vec3 c = m.first / m.volume;
+  shift_hull(hull, c);
   return c;
 }
 
@@ -692,6 +776,7 @@ const char* shape_kind(const Shape& shape) {
     const char* operator()(const Capsule&) const { return "capsule"; }
     const char* operator()(const Ellipsoid&) const { return "ellipsoid"; }
     const char* operator()(const ConvexHull&) const { return "mesh"; }
+    const char* operator()(const ConvexParts&) const { return "mesh"; }
   };
   return std::visit(Visitor{}, shape);
 }
@@ -747,9 +832,56 @@ bool is_closed_oriented(const std::vector<Eigen::Vector3i>& triangles, const std
   return true;
 }
 
+/// The welded mesh (each position once) with its non-collapsed triangles.
+void welded_mesh(const std::vector<Vec3>& vertices, const std::vector<Eigen::Vector3i>& triangles,
+                 const std::vector<int>& weld, std::vector<Vec3>& points, std::vector<Eigen::Vector3i>& faces) {
+  int count = 0;
+  for (const int id : weld) count = std::max(count, id + 1);
+  points.assign(static_cast<std::size_t>(count), Vec3::Zero());
+  for (std::size_t i = 0; i < vertices.size(); ++i) points[static_cast<std::size_t>(weld[i])] = vertices[i];
+  for (const Eigen::Vector3i& t : triangles) {
+    const Eigen::Vector3i w(weld[static_cast<std::size_t>(t[0])], weld[static_cast<std::size_t>(t[1])],
+                            weld[static_cast<std::size_t>(t[2])]);
+    if (w[0] != w[1] && w[1] != w[2] && w[2] != w[0]) faces.push_back(w);
+  }
+}
+
+/// A closed non-convex mesh: its convex parts, and every frame moved to the mesh's own centroid
+/// (the centre of gravity of the solid, which is not its hull's). An open mesh, or one HACD
+/// cannot decompose, keeps its hull and says why in decomposition_error.
+void decompose_loaded_mesh(LoadedMesh& out, const std::vector<int>& weld) {
+  if (!out.was_closed) {
+    out.decomposition_error = "the mesh is not closed (its inside is undefined)";
+    return;
+  }
+  std::vector<Vec3> points;
+  std::vector<Eigen::Vector3i> faces;
+  welded_mesh(out.render_vertices_m, out.render_triangles, weld, points, faces);
+  try {
+    out.parts = make_convex_parts(convex_decomposition(points, faces));
+  } catch (const std::exception& e) {
+    out.parts = ConvexParts{};
+    out.decomposition_error = e.what();
+    return;
+  }
+  const Moments about_hull = solid_moments(points, faces);
+  const Vec3 c = about_hull.first / about_hull.volume;
+  shift_hull(out.hull, c);
+  shift_hull(out.parts.hull, c);
+  for (ConvexHull& part : out.parts.parts) shift_hull(part, c);
+  for (Eigen::Vector4d& ball : out.parts.part_spheres_m) ball.head<3>() -= c;
+  for (Vec3& v : out.render_vertices_m) v -= c;
+  for (Vec3& v : points) v -= c;
+  out.centroid_offset_m += c;
+  const Moments m = solid_moments(points, faces);
+  const double orientation = m.volume < 0.0 ? -1.0 : 1.0;  // an inside-out mesh: the same solid
+  out.parts.volume_m3 = orientation * m.volume;
+  out.parts.second_moment_m5 = orientation * m.second;
+}
+
 }  // namespace
 
-LoadedMesh load_mesh(const std::string& path, double scale) {
+LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
   const auto fail = [&path](const std::string& what) { return std::runtime_error(path + ": " + what); };
   if (!(std::isfinite(scale) && scale > 0.0)) throw fail("the scale must be positive and finite");
   std::error_code ec;
@@ -852,6 +984,7 @@ LoadedMesh load_mesh(const std::string& path, double scale) {
     out.hull_volume_ratio = mesh_volume / hull_volume(out.hull);
   }
   out.was_convex = on_surface && (!out.was_closed || out.hull_volume_ratio > 0.999);
+  if (decompose && !out.was_convex) decompose_loaded_mesh(out, weld);
   return out;
 }
 

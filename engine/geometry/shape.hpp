@@ -43,7 +43,18 @@ struct ConvexHull {
   std::vector<Eigen::Vector4d> triangle_spheres_m;
 };
 
-using Shape = std::variant<Sphere, Box, Cylinder, Capsule, Ellipsoid, ConvexHull>;
+/// A non-convex solid as the union of convex parts (a convex decomposition of a closed mesh),
+/// with the hull of the whole and the mesh's own mass properties (the parts may overlap a little
+/// or leave slivers, so their sum is not used for the mass).
+struct ConvexParts {
+  std::vector<ConvexHull> parts;          ///< each convex, in the shape frame
+  std::vector<Eigen::Vector4d> part_spheres_m;  ///< per part: a sphere containing it (centre, radius), m
+  ConvexHull hull;                        ///< the hull of every part's vertices
+  double volume_m3 = 0.0;                 ///< of the mesh itself
+  Mat3 second_moment_m5 = Mat3::Zero();   ///< integral of x x^T over the mesh's solid, about the origin
+};
+
+using Shape = std::variant<Sphere, Box, Cylinder, Capsule, Ellipsoid, ConvexHull, ConvexParts>;
 
 /// The answer of a nearest-point query, in the shape's frame.
 struct SurfacePoint {
@@ -56,6 +67,12 @@ struct SurfacePoint {
 /// n = (x - o)/|x - o| (the face normal on faces); inside: o is the closest surface point and n
 /// the outward normal there. Allocation free.
 SurfacePoint nearest_surface_point(const Shape& shape, const Vec3& x_m);
+
+/// The same query over a union of convex parts: outside every part, the nearest point over the
+/// parts (exact for the union); inside, the nearest point of a part containing x that does not
+/// lie inside or on another part (a cut face between two parts is not the surface), else the
+/// deepest part's. Allocation free.
+SurfacePoint nearest_surface_point_parts(const ConvexParts& parts, const Vec3& x_m);
 
 /// Volume in m^3.
 double volume_m3(const Shape& shape);
@@ -79,7 +96,8 @@ ConvexHull convex_hull(const std::vector<Vec3>& points_m);
 /// shift that was subtracted from every vertex.
 Vec3 centre_hull(ConvexHull& hull);
 
-/// Short name of the shape kind: "sphere", "box", "cylinder", "capsule", "ellipsoid", "mesh".
+/// Short name of the shape kind: "sphere", "box", "cylinder", "capsule", "ellipsoid", "mesh"
+/// (a convex hull or convex parts).
 const char* shape_kind(const Shape& shape);
 
 /// Result of loading a mesh file as a convex object.
@@ -92,11 +110,16 @@ struct LoadedMesh {
   double hull_volume_ratio = 1.0;  ///< mesh volume / hull volume (1 for convex meshes)
   bool was_closed = true;     ///< the mesh is watertight and consistently oriented (else its
                               ///< volume is undefined and hull_volume_ratio is left at 1)
+  /// For a closed non-convex mesh: its convex decomposition, centred like `hull` on the mesh's
+  /// own centroid (empty when the mesh is convex, open, or the decomposition failed).
+  ConvexParts parts;
+  std::string decomposition_error;  ///< why a non-convex mesh has no parts ("" otherwise)
 };
 
-/// Loads OBJ, STL, PLY or glTF with assimp, scales it, and takes its convex hull. Throws
-/// std::runtime_error naming `path` and the problem (missing file, unreadable, no triangles,
-/// non-finite vertex, degenerate).
-LoadedMesh load_mesh(const std::string& path, double scale = 1.0);
+/// Loads OBJ, STL, PLY or glTF with assimp, scales it, and takes its convex hull. With
+/// `decompose`, a closed non-convex mesh is also decomposed into convex parts (see
+/// convex_decomposition) and centred on its own centroid. Throws std::runtime_error naming `path`
+/// and the problem (missing file, unreadable, no triangles, non-finite vertex, degenerate).
+LoadedMesh load_mesh(const std::string& path, double scale = 1.0, bool decompose = false);
 
 }  // namespace graspd::engine

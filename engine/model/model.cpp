@@ -237,20 +237,22 @@ RobotModel load_urdf(const std::string& urdf_path) {
 
 ObjectModel object_from_mesh(const std::string& path, double mass_kg, double scale,
                              std::vector<std::string>& warnings) {
-  LoadedMesh mesh = load_mesh(path, scale);
+  LoadedMesh mesh = load_mesh(path, scale, /*decompose=*/true);
   ObjectModel obj;
   obj.name = fs::path(path).stem().string();
   obj.mesh_path = path;
   obj.mass_kg = mass_kg;
   obj.render_vertices_m = std::move(mesh.render_vertices_m);
   obj.render_triangles = std::move(mesh.render_triangles);
-  if (!mesh.was_convex) {
+  if (!mesh.was_convex && mesh.parts.parts.empty()) {
     std::ostringstream w;
     w << path << ": mesh is not convex (its volume is " << std::round(mesh.hull_volume_ratio * 1000) / 10
-      << "% of its hull's); grasping uses its convex hull";
+      << "% of its hull's) and has no convex decomposition (" << mesh.decomposition_error
+      << "); grasping uses its convex hull";
     warnings.push_back(w.str());
   }
-  obj.shape = std::move(mesh.hull);
+  if (!mesh.parts.parts.empty()) obj.shape = std::move(mesh.parts);  // non-convex: its convex parts
+  else obj.shape = std::move(mesh.hull);
   obj.inertia_kg_m2 = inertia_kg_m2(obj.shape, mass_kg);
   obj.rho_m = characteristic_radius_m(obj.shape);
   return obj;
@@ -492,6 +494,11 @@ std::shared_ptr<const Model> load_model(const std::string& config_path) {
       if (!c.is_array() || c.size() != 2) fail(file, "table.centre_xy_m must be [x, y]");
       model->table.centre_xy_m = {finite_number(c[0], "table.centre_xy_m[0]", file), finite_number(c[1], "table.centre_xy_m[1]", file), 0.0};
     }
+  }
+  if (scene.contains("floor_height_m")) {
+    model->floor_height_m = finite_number(scene["floor_height_m"], "floor_height_m", file);
+    const double bottom = model->table.height_m - 2.0 * model->table.half_extents_m.z();
+    if (model->floor_height_m > bottom) fail(file, "floor_height_m must be at or below the table's underside");
   }
   if (scene.contains("world_T_robot_base")) model->world_T_robot_base = pose_from(scene["world_T_robot_base"], "world_T_robot_base", file);
   if (scene.contains("object_pose")) model->world_T_object_start = pose_from(scene["object_pose"], "object_pose", file);

@@ -123,6 +123,7 @@ struct Model {
   HandModel hand;
   std::vector<ObjectModel> objects;  ///< built-in objects (and any loaded mesh)
   TableModel table;
+  double floor_height_m = 0.0;     ///< z of the floor plane under the table (scene "floor_height_m")
   CameraModel camera;
   Pose world_T_robot_base;
   Pose world_T_object_start;       ///< where the scene's object starts (on the table)
@@ -153,8 +154,9 @@ RobotModel load_urdf(const std::string& urdf_path);
 ObjectModel object_from_json(const std::string& json_text, const std::string& base_dir,
                              const std::string& origin_for_errors);
 
-/// An object from a mesh file (mass default 0.15 kg); a non-convex mesh is replaced by its hull
-/// and a warning is appended to `warnings`.
+/// An object from a mesh file (mass default 0.15 kg); a closed non-convex mesh becomes its convex
+/// parts (HACD); one that cannot be decomposed is replaced by its hull and a warning is appended
+/// to `warnings`.
 ObjectModel object_from_mesh(const std::string& path, double mass_kg, double scale,
                              std::vector<std::string>& warnings);
 

@@ -61,6 +61,18 @@ bool clip_cylinder(const Vec3& p, const Vec3& d, double radius_m, double half_le
 }  // namespace
 
 bool segment_shape_interval(const Shape& shape, const Vec3& from, const Vec3& to, double& s_enter, double& s_exit) {
+  if (const auto* c = std::get_if<ConvexParts>(&shape)) {
+    // Convex parts: from the first entry into any part to the last exit from any.
+    bool any = false;
+    for (const ConvexHull& part : c->parts) {
+      double lo = 0.0, hi = 0.0;
+      if (!segment_shape_interval(Shape(part), from, to, lo, hi)) continue;
+      s_enter = any ? std::min(s_enter, lo) : lo;
+      s_exit = any ? std::max(s_exit, hi) : hi;
+      any = true;
+    }
+    return any;
+  }
   const Vec3 d = to - from;
   double lo = 0.0, hi = 1.0;
   const bool hit = std::visit(
@@ -91,6 +103,8 @@ bool segment_shape_interval(const Shape& shape, const Vec3& from, const Vec3& to
         } else if constexpr (std::is_same_v<T, Ellipsoid>) {
           const Vec3 inv = s.radii_m.cwiseInverse();
           return clip_ball(from.cwiseProduct(inv), d.cwiseProduct(inv), Vec3::Zero(), 1.0, lo, hi);
+        } else if constexpr (std::is_same_v<T, ConvexParts>) {
+          return false;  // handled above
         } else {  // ConvexHull: n . x <= offset for every face plane (Cyrus-Beck).
           for (size_t f = 0; f < s.plane_normals.size(); ++f) {
             const double nd = s.plane_normals[f].dot(d);

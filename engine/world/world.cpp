@@ -29,13 +29,15 @@ constexpr unsigned long kObject = 1ul << 1;
 constexpr unsigned long kHand = 1ul << 2;  ///< the palm and every link below it
 constexpr unsigned long kArm = 1ul << 3;   ///< links between the root and the palm
 constexpr unsigned long kRoot = 1ul << 4;  ///< the root body (kinematic)
+constexpr unsigned long kFloor = 1ul << 5; ///< the floor plane under the table (static)
 
 unsigned long collide_bits(unsigned long category) {
   switch (category) {
     case kTable: return kObject | kHand | kArm;
-    case kObject: return kTable | kHand | kRoot;
-    case kHand: return kObject | kTable;
-    case kArm: return kTable;
+    case kFloor: return kObject | kHand | kArm;
+    case kObject: return kTable | kHand | kRoot | kFloor;
+    case kHand: return kObject | kTable | kFloor;
+    case kArm: return kTable | kFloor;
     case kRoot: return kObject;
     default: return 0;
   }
@@ -282,7 +284,8 @@ struct World::Impl {
     dWorldSetContactSurfaceLayer(world, kContactSurfaceLayer_m);
 
     const RobotModel& robot = model->robot;
-    size_t geom_count = 2;  // table, and the object's geom
+    size_t geom_count = 2;  // table and floor
+    geom_count += object_geom_count(model->objects[object].shape);
     for (const LinkModel& link : robot.links) geom_count += link.collisions.size();
     tags.reserve(geom_count);
     resize_kinematics(robot, kinematics);
@@ -290,6 +293,7 @@ struct World::Impl {
     build_robot();
     build_object();
     build_table();
+    build_floor();
 
     pads.assign(model->hand.pads.size(), PadContactReading{});
     pad_scratch.assign(model->hand.pads.size(), PadAccumulator{});
@@ -339,6 +343,8 @@ struct World::Impl {
             return dCreateCapsule(space, s.radius_m, 2 * s.half_length_m);
           } else if constexpr (std::is_same_v<S, Ellipsoid>) {
             return make_trimesh(ellipsoid_hull(s));
+          } else if constexpr (std::is_same_v<S, ConvexParts>) {
+            return make_trimesh(s.hull);  // one geom: the hull (build_object places the parts)
           } else {
             return make_trimesh(s);
           }
@@ -480,9 +486,31 @@ struct World::Impl {
       throw std::invalid_argument("World: object '" + o.name + "' needs a positive mass");
     object_body = dBodyCreate(world);
     set_mass(object_body, o.mass_kg, regularised(o.inertia_kg_m2));
+    // A non-convex object: one triangle mesh per convex part, all on the one body.
+    const auto* parts = std::get_if<ConvexParts>(&o.shape);
+    if (parts != nullptr && !parts->parts.empty()) {
+      for (const ConvexHull& part : parts->parts) {
+        dGeomID g = make_trimesh(part);
+        tag_geom(g, kObject, -1);
+        dGeomSetBody(g, object_body);
+      }
+      return;
+    }
     dGeomID g = make_geom(o.shape, false);
     tag_geom(g, kObject, -1);
     dGeomSetBody(g, object_body);
+  }
+
+  /// ODE geoms the object needs: one per convex part, else one.
+  static size_t object_geom_count(const Shape& shape) {
+    const auto* parts = std::get_if<ConvexParts>(&shape);
+    return parts != nullptr && !parts->parts.empty() ? parts->parts.size() : 1;
+  }
+
+  /// The floor: a static plane at Model::floor_height_m, so that nothing falls forever.
+  void build_floor() {
+    dGeomID floor = dCreatePlane(space, 0, 0, 1, model->floor_height_m);
+    tag_geom(floor, kFloor, -1);
   }
 
   void build_table() {
@@ -884,6 +912,28 @@ void resize_world_state(const Model& model, WorldState& state) {
   state.object_twist.setZero();
   state.object_on_table = false;
   state.contact_count = 0;
+}
+
+ObjectLoss object_lost(const Model& model, int object, const Pose& world_T_object, bool in_hand) {
+  if (in_hand || object < 0 || object >= static_cast<int>(model.objects.size())) return ObjectLoss::None;
+  const double size_m = bounding_radius_m(model.objects[static_cast<size_t>(object)].shape);
+  const Vec3& p = world_T_object.translation_m;
+  const TableModel& t = model.table;
+  if (p.z() < t.height_m - size_m) return ObjectLoss::BelowTable;
+  const double off_x = std::abs(p.x() - t.centre_xy_m.x()) - t.half_extents_m.x();
+  const double off_y = std::abs(p.y() - t.centre_xy_m.y()) - t.half_extents_m.y();
+  if (std::max(off_x, off_y) > size_m || p.z() > t.height_m + kWorkspaceHeight_m || !p.allFinite())
+    return ObjectLoss::OutsideWorkspace;
+  return ObjectLoss::None;
+}
+
+const char* object_loss_name(ObjectLoss loss) {
+  switch (loss) {
+    case ObjectLoss::BelowTable: return "below_table";
+    case ObjectLoss::OutsideWorkspace: return "outside_workspace";
+    case ObjectLoss::None: break;
+  }
+  return "none";
 }
 
 Eigen::VectorXd home_joint_positions_rad(const Model& model) {

@@ -96,6 +96,25 @@ class World {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Why an object counts as lost (see object_lost).
+enum class ObjectLoss {
+  None,              ///< on the table, in the hand, or on its way between them
+  BelowTable,        ///< its centre is below the table top by more than its bounding radius
+  OutsideWorkspace,  ///< its centre is off the table's footprint by more than its bounding
+                     ///< radius, or higher than kWorkspaceHeight_m above the table top
+};
+
+/// Height above the table top that still counts as the workspace (m).
+inline constexpr double kWorkspaceHeight_m = 1.5;
+
+/// Whether the object is lost: off the table and out of the hand (`in_hand`: the loop's own
+/// judgement, e.g. pads touching it). The object's size is its bounding radius. Allocation free;
+/// the loop may call it every tick.
+ObjectLoss object_lost(const Model& model, int object, const Pose& world_T_object, bool in_hand);
+
+/// "below_table", "outside_workspace" (or "none"): for events and summaries.
+const char* object_loss_name(ObjectLoss loss);
+
 /// The home posture of the robot: every dof, from HandModel::home_arm_rad and home_finger_rad
 /// (others at 0 clamped into their limits).
 Eigen::VectorXd home_joint_positions_rad(const Model& model);

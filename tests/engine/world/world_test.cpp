@@ -35,6 +35,8 @@ double lowest_point_z(const Shape& shape, const Pose& p) {
           return zc - (s.half_length_m * std::abs(down_in_shape.z()) + s.radius_m);
         } else if constexpr (std::is_same_v<S, Ellipsoid>) {
           return zc - s.radii_m.cwiseProduct(down_in_shape).norm();
+        } else if constexpr (std::is_same_v<S, ConvexParts>) {
+          return lowest_point_z(Shape(s.hull), p);
         } else {
           double z = std::numeric_limits<double>::infinity();
           for (const Vec3& v : s.vertices_m) z = std::min(z, (p * v).z());
