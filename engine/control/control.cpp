@@ -94,6 +94,72 @@ void servo_torques(const Model& model, const Params& params, const Eigen::Vector
   }
 }
 
+void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia) {
+  const RobotModel& robot = model.robot;
+  const int n = robot.dof_count();
+  KinematicsData kin;
+  resize_kinematics(robot, kin);
+  forward_kinematics(robot, model.world_T_robot_base, q, kin);
+  // M = sum over links of m Jv^T Jv + Jw^T I Jw, with each link's Jacobian at its centre of mass.
+  Eigen::MatrixXd mass_matrix = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXd jv(3, n), jw(3, n);
+  for (const LinkModel& link : robot.links) {
+    if (link.mass_kg <= 0.0 || link.parent_joint < 0) continue;
+    const int l = robot.joints[static_cast<size_t>(link.parent_joint)].child_link;
+    const Pose world_T_com = kin.world_T_link[static_cast<size_t>(l)] * link.link_T_com;
+    const Mat3 inertia_world = world_T_com.rotation * link.inertia_kg_m2 * world_T_com.rotation.transpose();
+    jv.setZero();
+    jw.setZero();
+    for (int j = link.parent_joint; j >= 0; j = robot.links[static_cast<size_t>(robot.joints[static_cast<size_t>(j)].parent_link)].parent_joint) {
+      const JointModel& joint = robot.joints[static_cast<size_t>(j)];
+      if (joint.dof < 0) continue;
+      const Vec3& axis = kin.joint_axis_world[static_cast<size_t>(j)];
+      if (joint.type == JointType::Prismatic) {
+        jv.col(joint.dof) = axis;
+      } else {
+        jv.col(joint.dof) = axis.cross(world_T_com.translation_m - kin.joint_origin_world_m[static_cast<size_t>(j)]);
+        jw.col(joint.dof) = axis;
+      }
+    }
+    mass_matrix.noalias() += link.mass_kg * jv.transpose() * jv + jw.transpose() * inertia_world * jw;
+  }
+  // A dof that moves no mass keeps a tiny inertia (its gains go to zero, not to NaN).
+  mass_matrix.diagonal().array() += 1e-12;
+  const Eigen::MatrixXd inverse = mass_matrix.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
+  inertia.resize(n);
+  for (int j = 0; j < n; ++j) inertia[j] = 1.0 / inverse(j, j);
+}
+
+JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia) {
+  const JointModel& joint = model.robot.joints[static_cast<size_t>(model.robot.dof_joints[static_cast<size_t>(dof)])];
+  const bool finger = model.hand.finger_index_of_dof(dof) >= 0;
+  const double effort = joint.effort_limit > 0 ? joint.effort_limit : 1.0;
+  JointGains g;
+  g.kp = effort * (finger ? params.finger_kp_per_effort : params.arm_kp_per_effort);
+  g.kd = effort * (finger ? params.finger_kd_per_effort : params.arm_kd_per_effort);
+  if (!(reflected_inertia > 0.0) || !(params.dt_s > 0.0)) return g;
+  const double omega_max = kServoOmegaDtMax / params.dt_s;
+  g.kp = std::min(g.kp, omega_max * omega_max * reflected_inertia);
+  g.kd = std::min(g.kd, kServoDampingDtMax * reflected_inertia / params.dt_s);
+  return g;
+}
+
+void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& reflected_inertia,
+                   const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
+                   const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
+                   const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque) {
+  const RobotModel& robot = model.robot;
+  for (int dof = 0; dof < robot.dof_count(); ++dof) {
+    const JointModel& joint = robot.joints[static_cast<size_t>(robot.dof_joints[static_cast<size_t>(dof)])];
+    const double inertia = dof < reflected_inertia.size() ? reflected_inertia[dof] : 0.0;
+    const JointGains g = servo_gains(model, params, dof, inertia);
+    const double t = g.kp * (target_rad[dof] - position_rad[dof]) +
+                     g.kd * (target_velocity_rad_s[dof] - velocity_rad_s[dof]) + feed_forward[dof];
+    const double limit = joint.effort_limit > 0 ? joint.effort_limit : 1e9;
+    torque[dof] = std::clamp(t, -limit, limit);
+  }
+}
+
 Vec3 drag_force(const Params& params, double mass_kg, const Vec3& grab_point_world_m,
                 const Vec3& grab_point_velocity_m_s, const Vec3& target_world_m) {
   const double k = mass_kg * params.drag_stiffness_per_kg;

@@ -34,10 +34,40 @@ void gravity_torques(const Model& model, const KinematicsData& kin, const Vec3& 
                      Eigen::VectorXd& torque);
 
 /// PD servo on position and velocity plus feed-forward, clamped to the URDF effort limits, for
-/// every robot dof: tau = kp (q* - q) + kd (dq* - dq) + ff, with kp, kd proportional to the limit.
+/// every robot dof: tau = kp (q* - q) + kd (dq* - dq) + ff, with kp, kd proportional to the limit
+/// (nominal gains, not bounded for light links: see the overload with reflected inertias).
 void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& target_rad,
                    const Eigen::VectorXd& target_velocity_rad_s, const Eigen::VectorXd& position_rad,
                    const Eigen::VectorXd& velocity_rad_s, const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
+
+/// Bounds of the servo gains for an explicit torque at step dt, on each joint's reflected
+/// inertia I: the servo's natural frequency omega = sqrt(kp / I) at most kServoOmegaDtMax / dt,
+/// its damping kd at most kServoDampingDtMax * I / dt (semi-implicit Euler, which ODE's step is,
+/// is stable up to omega dt = 2 and kd dt / I = 2 for one joint; a chain's coupled modes need
+/// the margin).
+inline constexpr double kServoOmegaDtMax = 0.7;
+inline constexpr double kServoDampingDtMax = 1.0;
+
+/// The reflected inertia of every robot dof at the posture `q` (kg m^2, kg for prismatic
+/// joints): 1 / (M^-1)_jj of the joint-space inertia matrix M, the inertia the joint moves when
+/// the other joints are free (its lightest mode: the one an explicit servo can destabilise).
+/// Allocates; call it once (e.g. at the home posture) and keep the result.
+void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia);
+
+/// The servo gains of one dof: the nominal kp, kd (effort limit times the per-effort params),
+/// reduced where the step would not be stable on `reflected_inertia` (see kServoOmegaDtMax).
+struct JointGains {
+  double kp = 0.0;  ///< N m/rad (N/m)
+  double kd = 0.0;  ///< N m s/rad (N s/m)
+};
+JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia);
+
+/// servo_torques with the gains bounded on each dof's reflected inertia (`reflected_inertia`,
+/// from reflected_inertias): stable at params.dt_s for any link masses. Allocation free.
+void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& reflected_inertia,
+                   const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
+                   const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
+                   const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
 
 /// The drag spring: critically damped, stiffness k = mass * drag_stiffness_per_kg, force
 /// clamped to drag_max_force_N; applied at the grabbed point.

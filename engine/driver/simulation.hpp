@@ -45,6 +45,7 @@ class SimulationDriver final : public Driver {
   std::mt19937_64& rng_;
   const Params& params_;
   Eigen::VectorXd measured_q_rad_, torque_Nm_, target_q_rad_;
+  Eigen::VectorXd reflected_inertia_;  ///< per dof at the home posture: bounds the servo gains
   bool active_ = false;
   std::uint64_t sequence_ = 0;
   DriverStatistics stats_;

@@ -77,6 +77,10 @@ SafetyConfig safety_config_from_json(const std::string& text, const SafetyConfig
       c.position_margin_rad = number(key, 0.0, 0.5);
     } else if (key == "lowpass_cutoff_hz") {
       c.lowpass_cutoff_hz = number(key, 0.0, 500.0);
+    } else if (key == "limit_report_period_s") {
+      c.limit_report_period_s = number(key, 0.0, 3600.0);
+    } else if (key == "recover_velocity_scale") {
+      c.recover_velocity_scale = number(key, 0.001, 1.0);
     } else if (key == "mode") {
       const std::string m = value.is_string() ? value.get<std::string>() : "";
       if (m == "position") c.mode = CommandMode::Position;
@@ -86,7 +90,8 @@ SafetyConfig safety_config_from_json(const std::string& text, const SafetyConfig
     } else {
       throw std::invalid_argument("safety: unknown key '" + key +
                                   "' (known: watchdog_cycles, max_state_age_s, count_missed_deadlines, velocity_scale, "
-                                  "acceleration_limit_scale, torque_scale, position_margin_rad, lowpass_cutoff_hz, mode)");
+                                  "acceleration_limit_scale, torque_scale, position_margin_rad, lowpass_cutoff_hz, mode, "
+                                  "limit_report_period_s, recover_velocity_scale)");
     }
   }
   return c;
@@ -133,7 +138,8 @@ void set_state(SafetyData& s, double t_s, SafetyState state, SafetyFault fault) 
   notify(s, n);
 }
 
-/// Books a limit that binds (a notice when it starts binding) or clears its bit.
+/// Books a limit that binds or clears its bit. A binding start is a notice when it is the first
+/// of its dof and kind in the report period; later ones wait in pending_hits for the period's end.
 void limit(SafetyData& s, double t_s, int dof, LimitKind kind, bool binds, double value, double bound) {
   std::uint8_t& bits = s.binding[static_cast<std::size_t>(dof)];
   const auto bit = static_cast<std::uint8_t>(1u << static_cast<unsigned>(kind));
@@ -144,6 +150,14 @@ void limit(SafetyData& s, double t_s, int dof, LimitKind kind, bool binds, doubl
   ++s.limit_hits[static_cast<std::size_t>(kind)];
   if (bits & bit) return;
   bits = static_cast<std::uint8_t>(bits | bit);
+  PendingLimitHits& p = s.pending_hits[static_cast<std::size_t>(dof)][static_cast<std::size_t>(kind)];
+  if (p.reported) {
+    if (p.count == 0 || std::abs(value) > std::abs(p.value)) p.value = value;
+    p.limit = bound;
+    ++p.count;
+    return;
+  }
+  p.reported = true;
   SafetyNotice n;
   n.type = SafetyNotice::Type::LimitHit;
   n.t_s = t_s;
@@ -162,8 +176,26 @@ bool outside(double q, const JointLimit& l) {
 
 bool has_state(const DriverState& st) { return st.received_s >= 0.0 && st.sequence > 0; }
 
+/// On the way back after a recovery: the velocity limit scaled by recover_velocity_scale, and
+/// an acceleration limit that ramps it in over kRecoverRamp_s (the joint's own when tighter).
+/// These bound on purpose, so they are not limit hits.
+constexpr double kRecoverRamp_s = 0.1;
+/// The recovery is over when every joint is this close to its command (rad or m).
+constexpr double kRecoveredGap = 0.02;
+
+JointLimit recovery_limit(const SafetyData& s, const JointLimit& l) {
+  JointLimit r = l;
+  if (l.velocity > 0) {
+    r.velocity = l.velocity * s.config.recover_velocity_scale;
+    const double ramp = r.velocity / kRecoverRamp_s;
+    r.acceleration = l.acceleration > 0 ? std::min(l.acceleration, ramp) : ramp;
+  }
+  return r;
+}
+
 /// The limited command for one position-mode dof.
-void filter_position(SafetyData& s, double t_s, int dof, double q_des, double v_des, double tau, const JointLimit& l) {
+void filter_position(SafetyData& s, double t_s, int dof, double q_des, double v_des, double tau, const JointLimit& limits) {
+  const JointLimit l = s.recovering ? recovery_limit(s, limits) : limits;
   const auto i = static_cast<Eigen::Index>(dof);
   const double dt = s.dt_s;
   double q = q_des;
@@ -178,13 +210,15 @@ void filter_position(SafetyData& s, double t_s, int dof, double q_des, double v_
   double v = (q - q_prev) / dt;
   bool moved = false;
   const bool v_binds = l.velocity > 0 && beyond(std::abs(v), l.velocity);
-  limit(s, t_s, dof, LimitKind::Velocity, v_binds || (l.velocity > 0 && beyond(std::abs(v_des), l.velocity)), v, l.velocity);
+  const bool report = !s.recovering;
+  limit(s, t_s, dof, LimitKind::Velocity, report && (v_binds || (l.velocity > 0 && beyond(std::abs(v_des), l.velocity))), v,
+        l.velocity);
   if (v_binds) {
     v = std::copysign(l.velocity, v);
     moved = true;
   }
   const bool a_binds = l.acceleration > 0 && beyond(std::abs(v - v_prev), l.acceleration * dt);
-  limit(s, t_s, dof, LimitKind::Acceleration, a_binds, (v - v_prev) / dt, l.acceleration);
+  limit(s, t_s, dof, LimitKind::Acceleration, report && a_binds, (v - v_prev) / dt, l.acceleration);
   if (a_binds) {
     v = v_prev + std::copysign(l.acceleration * dt, v - v_prev);
     moved = true;
@@ -209,16 +243,17 @@ void filter_position(SafetyData& s, double t_s, int dof, double q_des, double v_
 
 /// The limited command for one velocity-mode dof: velocity and acceleration limits, and no
 /// motion further past a position limit (judged on the integrated target).
-void filter_velocity(SafetyData& s, double t_s, int dof, double v_des, double tau, const JointLimit& l) {
+void filter_velocity(SafetyData& s, double t_s, int dof, double v_des, double tau, const JointLimit& limits) {
+  const JointLimit l = s.recovering ? recovery_limit(s, limits) : limits;
   const auto i = static_cast<Eigen::Index>(dof);
   const double dt = s.dt_s;
   double v = v_des;
   const double v_prev = s.previous_velocity_rad_s[i];
   const bool v_binds = l.velocity > 0 && beyond(std::abs(v), l.velocity);
-  limit(s, t_s, dof, LimitKind::Velocity, v_binds, v, l.velocity);
+  limit(s, t_s, dof, LimitKind::Velocity, v_binds && !s.recovering, v, l.velocity);
   if (v_binds) v = std::copysign(l.velocity, v);
   const bool a_binds = l.acceleration > 0 && beyond(std::abs(v - v_prev), l.acceleration * dt);
-  limit(s, t_s, dof, LimitKind::Acceleration, a_binds, (v - v_prev) / dt, l.acceleration);
+  limit(s, t_s, dof, LimitKind::Acceleration, a_binds && !s.recovering, (v - v_prev) / dt, l.acceleration);
   if (a_binds) v = v_prev + std::copysign(l.acceleration * dt, v - v_prev);
   double q = s.previous_position_rad[i] + v * dt;
   const bool p_binds = outside(q, l);
@@ -268,6 +303,10 @@ void init_safety(const Model& model, const DriverInfo& info, const SafetyConfig&
   s.bad_cycles = 0;
   s.last_sequence = 0;
   s.binding.assign(s.limits.size(), 0);
+  s.pending_hits.assign(s.limits.size(), {});
+  s.report_period_start_s = 0.0;
+  s.recover_requested = false;
+  s.recovering = false;
   resize_driver_command(info, s.out);
   resize_driver_command(info, s.hold);
   std::fill(s.out.mode.begin(), s.out.mode.end(), config.mode);
@@ -302,6 +341,8 @@ bool safety_activate(Driver& driver, double now_s, double t_s, const DriverState
   std::fill(s.binding.begin(), s.binding.end(), 0);
   s.bad_cycles = 0;
   s.activation_requested = false;
+  s.recovering = s.recover_requested;
+  s.recover_requested = false;
   if (driver.activate() != DriverResult::Ok) {
     s.last_error = driver.last_error();
     safety_trip(driver, t_s, SafetyFault::ActivateError, measured, s);
@@ -378,7 +419,30 @@ bool safety_recover(Driver& driver, double t_s, SafetyData& s) {
   s.bad_cycles = 0;
   set_state(s, t_s, SafetyState::Inactive, SafetyFault::None);
   s.activation_requested = true;
+  s.recover_requested = true;
   return true;
+}
+
+void flush_limit_reports(double t_s, SafetyData& s) {
+  if (t_s < s.report_period_start_s + s.config.limit_report_period_s) return;
+  for (std::size_t dof = 0; dof < s.pending_hits.size(); ++dof) {
+    for (std::size_t k = 0; k < kLimitKindCount; ++k) {
+      PendingLimitHits& p = s.pending_hits[dof][k];
+      if (p.count > 0) {
+        SafetyNotice n;
+        n.type = SafetyNotice::Type::LimitHit;
+        n.t_s = t_s;
+        n.dof = static_cast<int>(dof);
+        n.kind = static_cast<LimitKind>(k);
+        n.value = p.value;
+        n.limit = p.limit;
+        n.count = p.count;
+        notify(s, n);
+      }
+      p = PendingLimitHits{};
+    }
+  }
+  s.report_period_start_s = t_s;
 }
 
 void safety_read(Driver& driver, double now_s, double t_s, std::int64_t missed_deadlines_in_row, DriverState& st,
@@ -420,6 +484,8 @@ void safety_write(Driver& driver, double now_s, double t_s, const DriverCommand&
       return;
     case SafetyState::Active: break;
   }
+  flush_limit_reports(t_s, s);
+  bool recovered = s.recovering;
   for (int dof = 0; dof < static_cast<int>(s.limits.size()); ++dof) {
     const auto i = static_cast<Eigen::Index>(dof);
     const double q = desired.position_rad[i], v = desired.velocity_rad_s[i], tau = desired.torque_Nm[i];
@@ -434,7 +500,11 @@ void safety_write(Driver& driver, double now_s, double t_s, const DriverCommand&
       case CommandMode::Velocity: filter_velocity(s, t_s, dof, v, tau, l); break;
       case CommandMode::Torque: filter_torque(s, t_s, dof, tau, measured.joint_position_rad[i], l); break;
     }
+    // Back at the command: within kRecoveredGap of the position (velocity mode: the velocity as asked).
+    if (s.config.mode == CommandMode::Position && std::abs(s.out.position_rad[i] - q) > kRecoveredGap) recovered = false;
+    if (s.config.mode == CommandMode::Velocity && std::abs(s.out.velocity_rad_s[i] - v) > 1e-9) recovered = false;
   }
+  if (recovered) s.recovering = false;
   s.out.sequence++;
   s.out.stamp_s = now_s;
   if (driver.write(now_s, s.out) != DriverResult::Ok) {

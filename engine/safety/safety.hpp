@@ -8,8 +8,12 @@
 //          command after activation is the measured state. FAULT: the safe stop (hold the
 //          position measured at the trip, zero velocity). INACTIVE: nothing (commands are off).
 // An e-stop trips at once; recovery goes FAULT -> INACTIVE, then ACTIVE at the next fresh state.
-// Every limit that starts to bind, every state change and trip is a notice the loop turns into
-// an event. Allocation-free after init_safety.
+// Every state change and trip is a notice the loop turns into an event; limit hits are
+// aggregated: the first time a dof's limit binds in a report period (limit_report_period_s) is a
+// notice at once, the further times of that period one notice with their count at its end.
+// After a recovery the robot goes back to the planner's command at recover_velocity_scale of its
+// velocity limits (ramped in), and the ordinary limits apply once it is there. Allocation-free
+// after init_safety.
 #pragma once
 
 #include <array>
@@ -53,6 +57,8 @@ struct SafetyConfig {
   double position_margin_rad = 0.0;  ///< kept off the URDF position limits (rad or m)
   double lowpass_cutoff_hz = 0.0;    ///< first-order low pass on position targets; 0: off
   CommandMode mode = CommandMode::Position;  ///< how every joint is commanded
+  double limit_report_period_s = 1.0;  ///< limit hits of one dof and kind: one notice per period, with a count
+  double recover_velocity_scale = 0.25;  ///< share of the velocity limits on the way back after a recovery, (0, 1]
 };
 
 /// Parses the "safety" object of a driver configuration (a JSON object text; no "safety" key:
@@ -77,10 +83,19 @@ struct SafetyNotice {
   SafetyFault fault = SafetyFault::None;          ///< StateChanged to FAULT, WatchdogTrip: why
   int dof = -1;                                   ///< LimitHit
   LimitKind kind = LimitKind::Position;           ///< LimitHit
-  double value = 0.0;   ///< LimitHit: the requested value; WatchdogTrip: bad cycles in a row
+  double value = 0.0;   ///< LimitHit: the requested value (the farthest of the period); WatchdogTrip: bad cycles in a row
   double limit = 0.0;   ///< LimitHit: the limit; WatchdogTrip: the state's age (s)
+  std::int64_t count = 1;  ///< LimitHit: times the limit started to bind (1 for the period's first notice)
 };
-inline constexpr std::size_t kMaxSafetyNotices = 64;
+inline constexpr std::size_t kMaxSafetyNotices = 128;
+
+/// Limit hits of one dof and kind not yet reported in the current report period.
+struct PendingLimitHits {
+  std::int64_t count = 0;   ///< binding starts after the period's first notice
+  double value = 0.0;       ///< the farthest requested value among them
+  double limit = 0.0;
+  bool reported = false;    ///< the period's first notice went out
+};
 
 struct SafetyData {
   SafetyConfig config;
@@ -96,6 +111,10 @@ struct SafetyData {
   std::int64_t trips = 0;             ///< watchdog trips, errors and e-stops since init
   std::array<std::int64_t, kLimitKindCount> limit_hits{};  ///< joint-ticks where a limit bound, by kind
   std::vector<std::uint8_t> binding;  ///< per dof: bit k set while LimitKind k binds
+  std::vector<std::array<PendingLimitHits, kLimitKindCount>> pending_hits;  ///< per dof and kind
+  double report_period_start_s = 0.0;  ///< session time the current limit report period began
+  bool recover_requested = false;      ///< the next activation follows a recovery
+  bool recovering = false;             ///< on the way back to the command after a recovery
   DriverCommand out;                  ///< the last command written (or to be written)
   DriverCommand hold;                 ///< the safe stop
   Eigen::VectorXd previous_position_rad, previous_velocity_rad_s, filtered_position_rad;
@@ -139,6 +158,10 @@ void safety_estop(Driver& driver, double t_s, const DriverState& measured, Safet
 /// there and writes it as the command; FAULT holds there. No state change, no notice.
 void safety_rearm(Driver& driver, double now_s, const DriverState& measured, SafetyData& s);
 
+/// Ends the limit report period when `t_s` is past it: one LimitHit notice per dof and kind
+/// with the hits the period's first notice did not report. safety_write calls it every tick.
+void flush_limit_reports(double t_s, SafetyData& s);
+
 /// Copies the notices into `sink(const SafetyNotice&)` and forgets them.
 template <class F>
 void drain_safety_notices(SafetyData& s, F&& sink) {
@@ -146,8 +169,9 @@ void drain_safety_notices(SafetyData& s, F&& sink) {
   s.notice_count = 0;
 }
 
-/// FAULT -> INACTIVE (driver.deactivate), activation requested (ACTIVE at the next fresh state).
-/// False when not in FAULT.
+/// FAULT -> INACTIVE (driver.deactivate), activation requested (ACTIVE at the next fresh state,
+/// from which the robot returns to the planner's command at recover_velocity_scale of its velocity
+/// limits). False when not in FAULT.
 bool safety_recover(Driver& driver, double t_s, SafetyData& s);
 
 }  // namespace graspd::engine

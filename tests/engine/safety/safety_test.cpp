@@ -310,6 +310,81 @@ TEST_F(Fixture, RecoveryWaitsForAFreshState) {
   EXPECT_EQ(s.state, SafetyState::Active);
 }
 
+TEST_F(Fixture, LimitHitsAreOneNoticePerSecondWithACount) {
+  configure_and_activate();
+  const int dof = model->hand.arm_dofs[0];
+  const double q0 = robot.q[dof];
+  // Every other tick the command jumps 0.1 rad (the velocity limit binds) and comes back.
+  std::int64_t starts = 0, counted = 0;
+  int notices_of_dof = 0, first_notices = 0;
+  for (int i = 0; i < 3000; ++i) {
+    desired.position_rad = robot.q;
+    desired.position_rad[dof] = q0 + (i % 2 == 0 ? 0.1 : 0.0);
+    const std::uint8_t before = s.binding[static_cast<std::size_t>(dof)];
+    tick();
+    const auto bit = static_cast<std::uint8_t>(1u << static_cast<unsigned>(LimitKind::Velocity));
+    if ((s.binding[static_cast<std::size_t>(dof)] & bit) && !(before & bit)) ++starts;
+    drain_safety_notices(s, [&](const SafetyNotice& n) {
+      if (n.type != SafetyNotice::Type::LimitHit || n.dof != dof || n.kind != LimitKind::Velocity) return;
+      ++notices_of_dof;
+      counted += n.count;
+      first_notices += n.count == 1 ? 1 : 0;
+      EXPECT_DOUBLE_EQ(n.limit, limit(dof).velocity);
+    });
+  }
+  flush_limit_reports(t + 1.0, s);
+  drain_safety_notices(s, [&](const SafetyNotice& n) {
+    if (n.type == SafetyNotice::Type::LimitHit && n.dof == dof && n.kind == LimitKind::Velocity) {
+      ++notices_of_dof;
+      counted += n.count;
+    }
+  });
+  EXPECT_GT(starts, 1000);  // it binds about every other tick
+  EXPECT_EQ(counted, starts);  // every binding start is counted once
+  EXPECT_LE(notices_of_dof, 2 * 4);  // 3 s: a first notice and a count per second (and the flush)
+  EXPECT_GE(notices_of_dof, 3);
+  EXPECT_GE(first_notices, 3);
+}
+
+TEST_F(Fixture, RecoverGoesBackToTheCommandWithBoundedVelocity) {
+  configure_and_activate();
+  safety_estop(robot, t, state, s);
+  const Eigen::VectorXd held = robot.q;
+  // The planner's command moved on during the fault: 0.5 rad on every joint.
+  desired.position_rad = held.array() + 0.5;
+  for (int dof = 0; dof < n; ++dof) desired.position_rad[dof] = std::min(desired.position_rad[dof], limit(dof).upper);
+  for (int i = 0; i < 10; ++i) tick();
+  ASSERT_TRUE(safety_recover(robot, t, s));
+  s.notice_count = 0;
+  Eigen::VectorXd previous = robot.q;
+  double worst_share = 0.0;  // of the velocity limit, over every joint and tick
+  int ticks_to_command = -1;
+  for (int i = 0; i < 20000 && ticks_to_command < 0; ++i) {
+    tick();
+    for (int dof = 0; dof < n; ++dof) {
+      const double v = std::abs(robot.q[dof] - previous[dof]) / 0.001;
+      if (limit(dof).velocity > 0) worst_share = std::max(worst_share, v / limit(dof).velocity);
+    }
+    previous = robot.q;
+    if (s.state == SafetyState::Active && !s.recovering) ticks_to_command = i;
+  }
+  EXPECT_LE(worst_share, s.config.recover_velocity_scale * (1.0 + 1e-9));
+  EXPECT_GT(worst_share, 0.5 * s.config.recover_velocity_scale);
+  ASSERT_GT(ticks_to_command, 0);
+  // 0.5 rad at a quarter of 2 rad/s takes about a second.
+  EXPECT_GT(ticks_to_command, 900);
+  EXPECT_LT(ticks_to_command, 1300);
+  EXPECT_LT((robot.q - desired.position_rad).cwiseAbs().maxCoeff(), 0.021);
+  EXPECT_EQ(notices(SafetyNotice::Type::LimitHit), 0);  // the bound is intended: no limit hits
+  // Then the full limits again: a step moves at the joint's own limit.
+  const int dof = model->hand.arm_dofs[0];
+  for (int i = 0; i < 100; ++i) tick();
+  const double q0 = robot.q[dof];
+  desired.position_rad[dof] = q0 - 0.3;
+  tick();
+  EXPECT_NEAR(robot.q[dof] - q0, -limit(dof).velocity * 0.001, 1e-12);
+}
+
 TEST_F(Fixture, TicksAllocateNothing) {
   configure_and_activate();
   desired.position_rad = robot.q.array() + 10.0;  // binding limits all the time
@@ -327,7 +402,10 @@ TEST(SafetyConfig, ParsesAndRejectsWithClearMessages) {
   const SafetyConfig c = safety_config_from_json(
       R"({"port": 1, "safety": {"watchdog_cycles": 7, "max_state_age_s": 0.02, "velocity_scale": 0.5,
            "acceleration_limit_scale": 20, "torque_scale": 0.8, "position_margin_rad": 0.05,
-           "lowpass_cutoff_hz": 40, "mode": "velocity", "count_missed_deadlines": false}})");
+           "lowpass_cutoff_hz": 40, "mode": "velocity", "count_missed_deadlines": false,
+           "limit_report_period_s": 2, "recover_velocity_scale": 0.1}})");
+  EXPECT_DOUBLE_EQ(c.limit_report_period_s, 2.0);
+  EXPECT_DOUBLE_EQ(c.recover_velocity_scale, 0.1);
   EXPECT_EQ(c.watchdog_cycles, 7);
   EXPECT_DOUBLE_EQ(c.max_state_age_s, 0.02);
   EXPECT_EQ(c.mode, CommandMode::Velocity);
