@@ -129,10 +129,12 @@ void reset_physics(const Model& model, SessionData& d) {
   d.vision_rejected = 0;
 }
 
-void apply_setup(const Model& model, SessionData& d) {
+/// Starts the session from its setup at session time `start_s` (0, or the time of a fault's
+/// reset: the approach's clock and the driver's stamps start there, not at 0).
+void apply_setup(const Model& model, SessionData& d, double start_s = 0.0) {
   const SessionSetup& s = d.setup;
   d.params = s.params;
-  d.t_s = 0.0;
+  d.t_s = start_s;
   d.tick = 0;
   d.hand.world_T_palm = s.world_T_palm;
   d.hand.theta_rad = s.theta_rad;
@@ -147,15 +149,16 @@ void apply_setup(const Model& model, SessionData& d) {
   d.object_velocity_m_s.setZero();
   d.next_action = 0;
   reset_grasp_controller(d.params, d.grasp);
+  d.grasp.phase_since_s = start_s;
   if (s.physics) {
     if (!d.physics) allocate_physics(model, d);
     reset_physics(model, d);
   }
   if (s.virtual_approach) {
-    start_virtual_approach(model, d.params, d.hand.world_T_palm, d.world_T_object_belief, 0.0, d.virtual_object);
+    start_virtual_approach(model, d.params, d.hand.world_T_palm, d.world_T_object_belief, start_s, d.virtual_object);
     log_event(d, EventType::ApproachStarted, d.virtual_object.start_offset_m);
   }
-  d.grasp_target = grasp_target_pose(d.world_T_object_belief, 0.0, d.virtual_object);
+  d.grasp_target = grasp_target_pose(d.world_T_object_belief, start_s, d.virtual_object);
 }
 
 }  // namespace
@@ -187,6 +190,7 @@ const char* event_name(EventType type) {
     case EventType::SafetyState: return "safety_state";
     case EventType::WatchdogTrip: return "watchdog_trip";
     case EventType::EStop: return "estop";
+    case EventType::ObjectLost: return "object_lost";
   }
   return "unknown";
 }
@@ -201,7 +205,11 @@ const KinematicsData& displayed_kinematics(const SessionData& d) {
 }
 
 void log_event(SessionData& d, EventType type, const Vec3& v, const Vec3& w) {
-  if (d.events.size() >= d.events.capacity()) {
+  // Touches, releases and limit hits leave the last kReservedEvents slots to the rest (scripted
+  // actions, pushes, faults, state changes), which are then never dropped for chatter.
+  constexpr std::size_t kReservedEvents = 256;
+  const bool chatter = type == EventType::Touch || type == EventType::Release || type == EventType::LimitHit;
+  if (d.events.size() >= d.events.capacity() || (chatter && d.events.size() + kReservedEvents >= d.events.capacity())) {
     ++d.events_dropped;
     return;
   }
@@ -250,7 +258,7 @@ void publish_safety_notices(SessionData& d) {
         log_event(d, EventType::SafetyState, Vec3(static_cast<double>(n.state), static_cast<double>(n.fault), 0));
         break;
       case SafetyNotice::Type::LimitHit:
-        log_event(d, EventType::LimitHit, Vec3(n.dof, n.value, n.limit), Vec3(static_cast<double>(n.kind), 0, 0));
+        log_event(d, EventType::LimitHit, Vec3(n.dof, n.value, n.limit), Vec3(static_cast<double>(n.kind), static_cast<double>(n.count), 0));
         break;
       case SafetyNotice::Type::WatchdogTrip:
         log_event(d, EventType::WatchdogTrip, Vec3(static_cast<double>(n.fault), n.value, n.limit));
@@ -287,8 +295,7 @@ void recover_from_fault(const Model& model, SessionData& d) {
   const double t = d.t_s;
   const std::int64_t tick = d.tick;
   const std::size_t next_action = d.next_action;
-  apply_setup(model, d);
-  d.t_s = t;
+  apply_setup(model, d, t);  // the approach and the driver's clock start now
   d.tick = tick;
   d.next_action = next_action;
   log_event(d, EventType::Reset);

@@ -40,6 +40,7 @@ enum class EventType {
   SafetyState,      ///< the safety layer changed state; values: SafetyState, SafetyFault (codes)
   WatchdogTrip,     ///< values: SafetyFault code, bad cycles in a row, age of the latest state (s)
   EStop,            ///< the emergency stop; the robot holds, the safety layer is in FAULT
+  ObjectLost,       ///< the object is off the table and out of the hand; values[0]: ObjectLoss code
 };
 const char* event_name(EventType type);
 
@@ -145,6 +146,7 @@ struct SessionData {
   GraspControllerData grasp;                     ///< the grasp controller: phase, closing schedule, hold, grip forces
   Pose palm_T_object_lifted;                     ///< the grasp right after the lift
   bool touched_table_after_lift = false;
+  bool object_lost = false;                      ///< latched: object_lost() said so once (an ObjectLost event)
   double in_hand_drift_m = 0.0;                  ///< carrying: how far the object moved in the hand since the lift (truth)
   bool object_on_table = false;
   std::int64_t vision_frames = 0;    ///< camera frames fused into the estimate

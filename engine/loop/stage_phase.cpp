@@ -43,6 +43,12 @@ void update_phase(const Model& model, SessionData& d) {
   log_phase_transition(d, update_grasp_phase(d.setup.hooks, d.t_s, d.virtual_object.active, object_world_m, d.grasp),
                        object_world_m);
   update_in_hand_truth(model, d, *phys);
+  // Off the table and out of the hand (no pad touching it): lost, once.
+  const ObjectLoss loss = object_lost(model, d.setup.object, phys->state.world_T_object, touching > 0);
+  if (loss != ObjectLoss::None && !d.object_lost) {
+    d.object_lost = true;
+    log_event(d, EventType::ObjectLost, Vec3(static_cast<double>(loss), 0, 0));
+  }
 }
 
 }  // namespace graspd::engine

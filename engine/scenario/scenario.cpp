@@ -368,7 +368,9 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     j["grasp"] = grasp_json(data, g);
     success = g.success;
   }
-  j["success"] = success;
+  // A lost object, or a summary that lost events, is no success.
+  j["object_lost"] = data.object_lost;
+  j["success"] = success && !data.object_lost && data.events_dropped == 0;
   json timing = json::object();
   for (int s = 0; s < kStageCount; ++s)
     timing[stage_name(s)] = data.tick > 0 ? data.timing.total_s[s] / static_cast<double>(data.tick) * 1e6 : 0.0;
