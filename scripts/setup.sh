@@ -25,6 +25,7 @@ PACKAGES=(
   liburdfdom-dev         # URDF robots (engine/model)
   libassimp-dev          # mesh files: OBJ, STL, PLY, glTF (engine/geometry)
   libqhull-dev           # convex hulls (engine/geometry)
+  libbullet-extras-dev   # HACD: convex decomposition of non-convex object meshes (engine/geometry)
   libboost-dev           # Beast/Asio (server/), Boost.DLL (plugins): header-only
   nlohmann-json3-dev     # JSON
   libspdlog-dev          # logging
