@@ -33,6 +33,9 @@ graspd_engine_part(safety DEPS graspd_driver)
 graspd_engine_part(controller DEPS graspd_grasp graspd_sensors)
 graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_controller graspd_sensors graspd_world graspd_safety)
 graspd_engine_part(scenario DEPS graspd_loop)
+# Studies (grid expansion, shards, the results table): parameters only, and yaml-cpp for the files.
+find_package(yaml-cpp REQUIRED)
+graspd_engine_part(study DEPS graspd_model nlohmann_json::nlohmann_json PRIVATE_LIBS yaml-cpp)
 # The loop's runner owns a thread; its reset command builds setups with the scenario part (a
 # cycle of two static libraries, which CMake links by repeating them).
 find_package(Threads REQUIRED)

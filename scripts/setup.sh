@@ -12,6 +12,9 @@ PACKAGES=(
   nlohmann-json3-dev libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium  # the browser tests (tests/web) drive Debian's chromium with playwright-core
+  libyaml-cpp-dev  # graspd study reads YAML study files
+  librsvg2-bin     # graspd study report turns its SVG figures into PNG (rsvg-convert)
+  slurm-wlm munge  # tests/study/slurm_test.sh runs a real single-node Slurm
 )
 
 cd "$(dirname "$0")/.."

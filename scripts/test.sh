@@ -10,6 +10,8 @@ bash scripts/build.sh
 # The server tests (tests/server, run by ctest) drive a real graspd serve with node's ws client.
 echo "test: npm packages of the server tests"
 npm ci --prefix tests/server --no-audit --no-fund
+# The study tests validate the Kubernetes manifests with kubernetes-models (tests/study).
+npm ci --prefix tests/study --no-audit --no-fund
 
 echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.

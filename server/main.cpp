@@ -15,6 +15,7 @@
 #include "engine/scenario/scenario.hpp"
 #include "server/bench_rt.hpp"
 #include "server/server.hpp"
+#include "server/study.hpp"
 
 namespace {
 
@@ -254,8 +255,12 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--driver-config", serve_driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
   serve_cmd->add_option("--plugin-dir", serve_plugin_dirs, "a folder driver plugins load from (repeat)");
 
+  graspd::server::StudyCommands study_commands;  // graspd study run|collect|slurm|report (server/study.hpp)
+  graspd::server::add_study_commands(app, study_commands);
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (const int rc = graspd::server::dispatch_study(study_commands); rc >= 0) return rc;
     if (run_cmd->parsed()) return run(o);
     if (bench_cmd->parsed())
       return graspd::server::bench_rt(load_model(bench_config.empty() ? default_config_path() : bench_config), bench_o);

@@ -46,3 +46,4 @@ target_compile_definitions(udp_driver_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_
   GRASPD_PLUGIN_DIR="${GRASPD_PLUGIN_OUTPUT_DIR}" GRASPD_FAKE_ROBOT="$<TARGET_FILE:graspd-fake-robot>")
 add_dependencies(udp_driver_test graspd_driver_udp graspd-fake-robot)
 gtest_discover_tests(udp_driver_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+include(${CMAKE_CURRENT_SOURCE_DIR}/study/study.cmake)

@@ -1,0 +1,3 @@
+#!/bin/sh
+# A stand-in for graspd that crashes: the study must record a row with the signal, not stop.
+kill -SEGV $$
