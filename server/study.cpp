@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -306,6 +307,11 @@ int study_run(const StudyRunOptions& o) {
     if (fs::exists(result) && (!o.retry_failed || json::parse(read_text(result)).value("status", "") == "ok")) continue;
     todo.push_back(r);
   }
+  // Seed by seed: a study stopped early has the whole grid at its first seeds.
+  std::stable_sort(todo.begin(), todo.end(), [&](const st::RunSpec& a, const st::RunSpec& b) {
+    const auto pos = [&](std::uint64_t seed) { return std::find(study.seeds.begin(), study.seeds.end(), seed) - study.seeds.begin(); };
+    return pos(a.seed) < pos(b.seed);
+  });
   std::fprintf(stderr, "study %s: %zu runs%s, %zu done before, %zu to run, %d at once, results in %s\n", study.name.c_str(),
                runs.size(), o.shard.empty() ? "" : (" in shard " + o.shard).c_str(), runs.size() - todo.size(),
                todo.size(), o.jobs, dir.string().c_str());

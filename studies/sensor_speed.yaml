@@ -16,9 +16,11 @@ seeds: {from: 1, to: 10}
 grid:
   vision.rate_hz: [1000, 500, 250, 120, 60, 30]
   vision.latency_ms: [1, 5, 10, 20, 33, 66]
-  # From always held to always lost (pilot: studies/sensor_speed_pilot.yaml).
-  scenario.lift_push_Ns: [0.04, 0.08, 0.12, 0.16, 0.24]
+  # From always held to always lost. Pilot runs (seed 1, 1 kHz / 1 ms camera) held the sphere at
+  # 0.1 N s and lost it at 0.15; cylinder and bottle held at 0.12, lost at 0.3; the box held at
+  # 0.4, lost at 0.8. studies/sensor_speed_pilot.yaml is a 108-run cut of this grid.
+  scenario.push_impulse_Ns: [0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8]
 figures:
-  heatmap: {x: vision.rate_hz, y: vision.latency_ms, rows: object, columns: scenario.lift_push_Ns}
+  heatmap: {x: vision.rate_hz, y: vision.latency_ms, rows: object, columns: scenario.push_impulse_Ns}
   distributions: [grasp.pushes.0.estimate_recovery_s, grasp.pushes.0.estimate_error_peak_m, grasp.pushes.0.drift_peak_m]
   traces: {seeds: [1], max: 8}

@@ -158,6 +158,8 @@ const std::array kSpecs = {
               "fig12: time of the new estimate"},
     ParamSpec{"fig12.belief_shift_m", &Params::fig12_belief_shift_m, "m", -0.1, 0.1,
               "fig12: shift of the believed object pose by the new estimate"},
+    ParamSpec{"scenario.push_direction_deg", &Params::scenario_push_direction_deg, "deg", -360.0, 360.0,
+              "lift: the push's direction in the world xy plane, from +x towards +y (90: along +y, the default)"},
 };
 
 }  // namespace

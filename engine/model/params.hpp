@@ -125,6 +125,9 @@ struct Params {
   double fig12_jump_m = 0.03;
   double fig12_belief_time_s = 4.0;
   double fig12_belief_shift_m = 0.005;
+
+  // lift: the push's direction (appended; scenario.push_impulse_Ns is its signed magnitude).
+  double scenario_push_direction_deg = 90.0;  ///< in the world xy plane, from +x towards +y (90: +y)
 };
 
 /// Description of one key of Params: `graspd params` prints these, `--set key=value` uses them.

@@ -24,6 +24,19 @@ constexpr std::array kScenarios = {
 /// Offset of the hand's grasp centre from the object at the start of an approach.
 const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 
+/// The lift's push (N s): the signed impulse along scenario.push_direction_deg in the xy plane;
+/// exact on the axes, so that the default (90 deg) gives (0, impulse, 0) to the last bit.
+Vec3 push_impulse_Ns(const Params& p) {
+  const double quarter_turns = p.scenario_push_direction_deg / 90.0;
+  if (quarter_turns == std::round(quarter_turns)) {
+    const int q = ((static_cast<int>(quarter_turns) % 4) + 4) % 4;
+    constexpr double kCos[4] = {1, 0, -1, 0}, kSin[4] = {0, 1, 0, -1};
+    return Vec3(p.scenario_push_impulse_Ns * kCos[q], p.scenario_push_impulse_Ns * kSin[q], 0.0);
+  }
+  const double a = p.scenario_push_direction_deg * M_PI / 180.0;
+  return Vec3(p.scenario_push_impulse_Ns * std::cos(a), p.scenario_push_impulse_Ns * std::sin(a), 0.0);
+}
+
 }  // namespace
 
 std::span<const ScenarioInfo> scenarios() { return kScenarios; }
@@ -76,7 +89,7 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
       s.hooks.held_motion.displacement_m = Vec3(0.0, 0.0, params.scenario_lift_height_m);
       s.hooks.held_motion.duration_s = params.scenario_lift_duration_s;
       if (params.scenario_push_impulse_Ns != 0.0)
-        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, Vec3(0.0, params.scenario_push_impulse_Ns, 0.0)});
+        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, push_impulse_Ns(params)});
     } else {
       // Track: once held, the drag spring pulls the object along a horizontal circle.
       s.hooks.drag_path.radius_m = params.scenario_track_radius_m;

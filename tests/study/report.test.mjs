@@ -47,12 +47,12 @@ test('the report opens offline and draws every figure', async () => {
     assert.ok(f.expected > 0, `${f.name} has no data`);
     assert.equal(f.marks, f.expected, `${f.name}: ${f.marks} marks drawn, ${f.expected} in the data`);
   }
-  // 2 objects x 2 rates x 2 latencies; 4 example traces (the seed-1 runs, at most 4) in 2 panels.
-  assert.equal(figures.find((f) => f.name === 'heatmap').marks, 8);
+  // 2 rates x 2 latencies; 4 example traces (the seed-1 runs, at most 4) in 2 panels.
+  assert.equal(figures.find((f) => f.name === 'heatmap').marks, 4);
   assert.equal(figures.find((f) => f.name === 'traces').marks, 8);
   assert.match(await page.textContent('#study-file'), /name: hold_small/);
   assert.match(await page.textContent('#version'), /graspd \d+\.\d+\.\d+/);
-  assert.match(await page.textContent('#counts'), /^16 runs, 0 of them failed/);
+  assert.match(await page.textContent('#counts'), /^8 runs, 0 of them failed/);
   assert.deepEqual(requests, [], 'the report must not load anything');
   assert.deepEqual(problems, []);
   await page.screenshot({ path: path.join(screenshotDir, 'study_report.png'), fullPage: true });

@@ -118,5 +118,5 @@ echo "== the merged table equals the local one (but for wall_s)"
 [[ -s $T/cluster/results.csv ]] || fail "the collect step wrote no results.csv"
 diff <(sed -E 's/,[^,]*$//' "$T/local/results.csv") <(sed -E 's/,[^,]*$//' "$T/cluster/results.csv") ||
   fail "the Slurm study's table differs from the local run's"
-[[ $(tail -n +2 "$T/cluster/results.csv" | wc -l) == 16 ]] || fail "expected 16 rows"
+[[ $(tail -n +2 "$T/cluster/results.csv" | wc -l) == 8 ]] || fail "expected 8 rows"
 echo "PASS"

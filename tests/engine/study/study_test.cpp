@@ -20,7 +20,7 @@ set:
   grip.force_N: 4
 grid:
   vision.rate_hz: [1000, 30]
-  scenario.lift_push_Ns: {from: 0.02, to: 0.06, count: 3}
+  scenario.push_impulse_Ns: {from: 0.02, to: 0.06, count: 3}
 figures:
   traces: {seeds: [2]}
 )";
@@ -101,7 +101,7 @@ TEST(StudyExpand, FullFactorialWithStableIds) {
   json j = yaml_to_json(kYaml);
   json reordered = j;
   reordered["grid"] = json::object();
-  reordered["grid"]["scenario.lift_push_Ns"] = j["grid"]["scenario.lift_push_Ns"];
+  reordered["grid"]["scenario.push_impulse_Ns"] = j["grid"]["scenario.push_impulse_Ns"];
   reordered["grid"]["vision.rate_hz"] = json::array({30, 1000});
   std::set<std::string> ids2;
   for (const auto& r : expand(parse_study(reordered, "/studies"))) ids2.insert(r.id);
@@ -110,7 +110,7 @@ TEST(StudyExpand, FullFactorialWithStableIds) {
 
 TEST(StudyExpand, CasesCrossTheGridAndRepeatsAreRejected) {
   json j = yaml_to_json(kYaml);
-  j["cases"] = json::array({{{"scenario.lift_push_direction_deg", 90}}, {{"scenario.lift_push_direction_deg", 0}}});
+  j["cases"] = json::array({{{"scenario.push_direction_deg", 90}}, {{"scenario.push_direction_deg", 0}}});
   EXPECT_EQ(expand(parse_study(j, ".")).size(), 72u);
   j["grid"]["vision.rate_hz"] = json::array({30, 30});
   EXPECT_THROW(expand(parse_study(j, ".")), std::invalid_argument);
@@ -132,9 +132,9 @@ TEST(StudyRunArguments, PassEveryInput) {
   const auto a = run_arguments(runs[1], "s.json", "c.csv");
   const std::vector<std::string> expected = {"run", "--scenario", "lift", "--physics", "ode", "--seed", "2", "--duration",
                                              "2.5", "--summary", "s.json", "--object", "sphere", "--set", "grip.force_N=4",
-                                             "--set", "vision.rate_hz=1000", "--set", "scenario.lift_push_Ns=0.02", "--csv", "c.csv"};
+                                             "--set", "vision.rate_hz=1000", "--set", "scenario.push_impulse_Ns=0.02", "--csv", "c.csv"};
   EXPECT_EQ(a, expected);
-  EXPECT_EQ(run_arguments(runs[0], "s.json", "c.csv").back(), "scenario.lift_push_Ns=0.02");  // seed 1: no trace
+  EXPECT_EQ(run_arguments(runs[0], "s.json", "c.csv").back(), "scenario.push_impulse_Ns=0.02");  // seed 1: no trace
 }
 
 json fake_summary(bool success, double recovery) {

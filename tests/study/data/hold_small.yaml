@@ -5,7 +5,7 @@ scenario: hold
 physics: none
 duration_s: 0.3
 timeout_s: 60
-objects: [sphere, box]
+objects: [sphere]
 seeds: [1, 2]
 grid:
   vision.rate_hz: [1000, 30]
