@@ -32,6 +32,9 @@ PACKAGES=(
   libcli11-dev           # the command line (server/main.cpp)
   libgtest-dev libgmock-dev  # the C++ tests (tests/; CMake builds them by default)
   libbenchmark-dev       # the benchmarks (bench/; CMake builds them by default)
+  libyaml-cpp-dev        # graspd study reads YAML study files
+  librsvg2-bin           # graspd study report turns its SVG figures into PNG (rsvg-convert)
+  slurm-wlm munge        # tests/study/slurm_test.sh runs a real single-node Slurm
 )
 # Only with --tests: what the tests use and the build does not.
 TEST_PACKAGES=(
