@@ -163,6 +163,8 @@ void read_struct(const json& m, S& out) {
   for (const auto& [key, value] : m.items())
     if (key != "op" && key != "id" && !has_field<S>(key))
       throw CommandError("unknown_field", "field '" + key + "' is not known for op '" + S::kOp + "'");
+  // A wrong present field is named before a missing one: what the client sent comes first.
+  const char* missing = nullptr;
   std::apply(
       [&](const auto&... f) {
         (
@@ -170,7 +172,7 @@ void read_struct(const json& m, S& out) {
               using T = std::remove_cvref_t<decltype(out.*(f.member))>;
               const auto it = m.find(f.name);
               if (it == m.end()) {
-                if (field_required<T>(f.rule)) fail("bad_request", f.name, "missing");
+                if (field_required<T>(f.rule) && missing == nullptr) missing = f.name;  // reported after the present fields
                 return;
               }
               Plain<T> value{};
@@ -180,6 +182,7 @@ void read_struct(const json& m, S& out) {
             ...);
       },
       S::fields());
+  if (missing != nullptr) fail("bad_request", missing, "missing");
 }
 
 template <class S>

@@ -193,7 +193,7 @@ constexpr std::array kGroupPrefixes = {
     GroupPrefix{"tactile.", ParamGroup::Sensors},   GroupPrefix{"vision.", ParamGroup::Sensors},
     GroupPrefix{"estimator.", ParamGroup::Sensors}, GroupPrefix{"drag.", ParamGroup::Disturbance},
     GroupPrefix{"fig12.", ParamGroup::Scenario},    GroupPrefix{"scenario.", ParamGroup::Scenario},
-    GroupPrefix{"kinematic.", ParamGroup::Sim},  // the object's point mass of a kinematic session
+    GroupPrefix{"kinematic.", ParamGroup::Disturbance},  // how a kinematic session's object answers disturbances
 };
 
 ParamGroup group_of_key(std::string_view key) {

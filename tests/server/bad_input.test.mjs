@@ -63,7 +63,7 @@ restCase('command: unknown op', 'POST', '/sessions/s1/commands', { op: 'explode'
 restCase('command: unknown field', 'POST', '/sessions/s1/commands', { op: 'pause', force: true }, 400, 'unknown_field');
 restCase('command: op not a string', 'POST', '/sessions/s1/commands', { op: 7 }, 400, 'bad_request');
 restCase('command: steps of the wrong type', 'POST', '/sessions/s1/commands', { op: 'step', n: 'ten' }, 400, 'bad_request');
-restCase('command: too many steps', 'POST', '/sessions/s1/commands', { op: 'step', n: 1e9 }, 400, 'bad_request');
+restCase('command: too many steps', 'POST', '/sessions/s1/commands', { op: 'step', n: 1e9 }, 400, 'out_of_range');
 restCase('command: time scale out of range', 'POST', '/sessions/s1/commands', { op: 'time_scale', scale: 5 }, 400, 'out_of_range');
 restCase('command: vector of two', 'POST', '/sessions/s1/commands', { op: 'drag_start', point_world_m: [1, 2] }, 400, 'bad_request');
 restCase('command: far away target', 'POST', '/sessions/s1/commands', { op: 'drag_start', point_world_m: [1e6, 0, 0] }, 400, 'out_of_range');

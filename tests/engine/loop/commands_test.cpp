@@ -135,9 +135,9 @@ TEST(Commands, OutOfRangeIsRefusedNamingTheFieldAndTheRange) {
   expect_refused({{"op", "step"}, {"n", 60001}}, "out_of_range", "n");
   expect_refused({{"op", "step"}, {"n", 18446744073709551615ull}}, "out_of_range", "n");
   expect_refused({{"op", "time_scale"}, {"scale", 3}}, "out_of_range", "scale: 3 is outside [0.01, 1]");
-  expect_refused({{"op", "drag_move"}, {"target_world_m", {6.0, 0.0, 0.0}}}, "out_of_range", "target_world_m has magnitude 6 m");
+  expect_refused({{"op", "drag_move"}, {"target_world_m", {6.0, 0.0, 0.0}}}, "out_of_range", "target_world_m: has magnitude 6 m");
   expect_refused({{"op", "disturb"}, {"kind", "impulse"}, {"vector", {6.0, 0, 0}}, {"point_world_m", {0, 0, 0}}},
-                 "out_of_range", "vector has magnitude 6 N s");
+                 "out_of_range", "vector: has magnitude 6 N s");
   expect_refused({{"op", "disturb"}, {"kind", "force"}, {"vector", {60.0, 0, 0}}, {"point_world_m", {0, 0, 0}}, {"duration_s", 1}},
                  "out_of_range", "vector");
   expect_refused({{"op", "disturb"}, {"kind", "force"}, {"vector", {1.0, 0, 0}}, {"point_world_m", {0, 0, 0}}, {"duration_s", 0}},
