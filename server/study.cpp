@@ -230,7 +230,7 @@ void keep_study_file(const fs::path& file, const fs::path& dir, const st::Study&
   const fs::path copy = dir / ("study" + file.extension().string());
   const fs::path parsed = dir / "study.json";
   if (fs::exists(parsed)) {
-    const json before = json::parse(read_text(parsed));
+    const nlohmann::ordered_json before = nlohmann::ordered_json::parse(read_text(parsed));
     if (before != study.source)
       throw std::runtime_error(dir.string() + " holds the results of another study (its study.json differs): use another --out");
     return;

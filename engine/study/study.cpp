@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -16,7 +17,7 @@
 namespace graspd::engine::study {
 namespace {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
 [[noreturn]] void fail(const std::string& what) { throw std::invalid_argument("study: " + what); }
@@ -101,7 +102,12 @@ std::vector<json> value_list(const json& j, const std::string& where) {
   if (j.contains("count")) {
     const int n = j.at("count").get<int>();
     if (n < 1 || n > 100000) fail(where + ".count must be in [1, 100000]");
-    for (int i = 0; i < n; ++i) out.emplace_back(n == 1 ? from : from + (to - from) * i / (n - 1));
+    for (int i = 0; i < n; ++i) {
+      // Rounded to 12 significant digits: 0.02 + 0.04 * 1/2 is 0.04, not 0.039999999999999994.
+      char text[32];
+      std::snprintf(text, sizeof text, "%.12g", n == 1 ? from : from + (to - from) * i / (n - 1));
+      out.emplace_back(std::strtod(text, nullptr));
+    }
     return out;
   }
   const double step = j.value("step", 1.0);

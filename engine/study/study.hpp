@@ -45,8 +45,8 @@ struct Study {
   std::vector<Axis> grid;              ///< full factorial over these axes
   std::vector<std::vector<std::pair<std::string, std::string>>> cases;  ///< each case crosses the grid
   TraceSelection traces;
-  nlohmann::json figures = nlohmann::json::object();  ///< the `figures` section, for the report
-  nlohmann::json source;               ///< the whole file as JSON
+  nlohmann::ordered_json figures = nlohmann::ordered_json::object();  ///< the `figures` section, for the report
+  nlohmann::ordered_json source;       ///< the whole file as JSON, keys in file order (the grid's axes keep theirs)
 };
 
 /// One run of a study: everything `graspd run` needs, and a stable id made from its inputs.
@@ -63,7 +63,7 @@ struct RunSpec {
 
 /// Parses a study from JSON (as read from YAML or JSON). Throws std::invalid_argument naming the
 /// field that is wrong (unknown fields too, so that a typo is not silently ignored).
-Study parse_study(const nlohmann::json& source, const std::filesystem::path& base_dir);
+Study parse_study(const nlohmann::ordered_json& source, const std::filesystem::path& base_dir);
 
 /// Reads a study file: YAML (.yaml, .yml) or JSON (.json). Throws std::runtime_error naming the
 /// file and the problem.
@@ -71,7 +71,7 @@ Study load_study_file(const std::filesystem::path& path);
 
 /// Converts YAML text to JSON (scalars that read as numbers or booleans become those; ~ and
 /// null become null). Throws std::invalid_argument with the line of a syntax error.
-nlohmann::json yaml_to_json(const std::string& text);
+nlohmann::ordered_json yaml_to_json(const std::string& text);
 
 /// All runs of the study, in a fixed order.
 std::vector<RunSpec> expand(const Study& study);

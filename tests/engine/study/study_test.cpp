@@ -8,7 +8,7 @@
 namespace graspd::engine::study {
 namespace {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 const char* kYaml = R"(
 name: small
@@ -137,7 +137,8 @@ TEST(StudyRunArguments, PassEveryInput) {
   EXPECT_EQ(run_arguments(runs[0], "s.json", "c.csv").back(), "scenario.push_impulse_Ns=0.02");  // seed 1: no trace
 }
 
-json fake_summary(bool success, double recovery) {
+nlohmann::json fake_summary(bool success, double recovery) {
+  using json = nlohmann::json;
   return {{"success", success},
           {"final", {{"t", 2.5}}},
           {"grasp", {{"success", success}, {"criteria", {{"lifted", true}, {"ends_within_drift", success}}},
@@ -172,7 +173,7 @@ TEST(StudyResults, JsonRoundTrip) {
   EXPECT_EQ(back.spec.id, r.spec.id);
   EXPECT_EQ(back.spec.varied, r.spec.varied);
   EXPECT_EQ(back.figures, r.figures);
-  EXPECT_THROW(result_from_json(json{{"id", "x"}}), std::invalid_argument);
+  EXPECT_THROW(result_from_json(nlohmann::json{{"id", "x"}}), std::invalid_argument);
 }
 
 TEST(StudyResults, MergeDedupesSortsAndPrefersSuccessOverFailure) {
@@ -216,7 +217,7 @@ TEST(StudyResults, TableHasOneRowPerRunWithQuotedErrors) {
 TEST(StudyResults, SummaryGroupsOverSeeds) {
   const auto runs = expand(small());
   // runs 0..2: one point, seeds 1..3; two held, one lost.
-  const json s = summarise({result_of(runs[0], true), result_of(runs[1], true), result_of(runs[2], false), result_of(runs[3], true)});
+  const nlohmann::json s = summarise({result_of(runs[0], true), result_of(runs[1], true), result_of(runs[2], false), result_of(runs[3], true)});
   ASSERT_EQ(s.size(), 2u);
   EXPECT_EQ(s[0]["runs"], 3);
   EXPECT_EQ(s[0]["successes"], 2);
