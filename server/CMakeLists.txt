@@ -17,4 +17,4 @@ add_library(graspd_study_cli STATIC study.cpp study_slurm.cpp study_report.cpp)
 target_include_directories(graspd_study_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(graspd_study_cli PUBLIC graspd_study nlohmann_json::nlohmann_json)
 target_compile_definitions(graspd_study_cli PRIVATE
-  GRASPD_STUDY_VERSION="${PROJECT_VERSION} (${GRASPD_GIT_DESCRIBE})")
+  GRASPD_STUDY_VERSION="${PROJECT_VERSION}+${GRASPD_GIT_DESCRIBE}")
