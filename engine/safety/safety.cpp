@@ -180,8 +180,6 @@ bool has_state(const DriverState& st) { return st.received_s >= 0.0 && st.sequen
 /// an acceleration limit that ramps it in over kRecoverRamp_s (the joint's own when tighter).
 /// These bound on purpose, so they are not limit hits.
 constexpr double kRecoverRamp_s = 0.1;
-/// The recovery is over when every joint is this close to its command (rad or m).
-constexpr double kRecoveredGap = 0.02;
 
 JointLimit recovery_limit(const SafetyData& s, const JointLimit& l) {
   JointLimit r = l;
@@ -191,6 +189,26 @@ JointLimit recovery_limit(const SafetyData& s, const JointLimit& l) {
     r.acceleration = l.acceleration > 0 ? std::min(l.acceleration, ramp) : ramp;
   }
   return r;
+}
+
+/// On the way back: the velocity toward the command that can still stop there at the recovery's
+/// acceleration (v <= sqrt(2 a |gap|)), so the joint arrives without overshoot.
+double recovery_velocity(double v_to_command, const JointLimit& l, double dt) {
+  if (!(l.acceleration > 0)) return v_to_command;
+  const double gap = std::abs(v_to_command) * dt;
+  const double v_stop = std::sqrt(2.0 * l.acceleration * gap);
+  return std::abs(v_to_command) <= v_stop ? v_to_command : std::copysign(v_stop, v_to_command);
+}
+
+/// Recovery is over for a position-mode dof when the full limits can take the last step: the
+/// remaining gap within one tick at the joint's velocity limit, the step's change of velocity
+/// within its acceleration limit.
+bool recovered_position(const SafetyData& s, int dof, const JointLimit& l) {
+  const auto i = static_cast<Eigen::Index>(dof);
+  const double step = s.filtered_position_rad[i] - s.out.position_rad[i];  // the next tick's, at q_des
+  if (l.velocity > 0 && std::abs(step) > 0.5 * l.velocity * s.dt_s) return false;
+  const double dv = std::abs(step / s.dt_s - s.previous_velocity_rad_s[i]);
+  return !(l.acceleration > 0) || dv <= 0.5 * l.acceleration * s.dt_s;
 }
 
 /// The limited command for one position-mode dof.
@@ -209,6 +227,11 @@ void filter_position(SafetyData& s, double t_s, int dof, double q_des, double v_
   const double q_prev = s.previous_position_rad[i], v_prev = s.previous_velocity_rad_s[i];
   double v = (q - q_prev) / dt;
   bool moved = false;
+  if (s.recovering) {
+    const double v_approach = recovery_velocity(v, l, dt);
+    moved = v_approach != v;
+    v = v_approach;
+  }
   const bool v_binds = l.velocity > 0 && beyond(std::abs(v), l.velocity);
   const bool report = !s.recovering;
   limit(s, t_s, dof, LimitKind::Velocity, report && (v_binds || (l.velocity > 0 && beyond(std::abs(v_des), l.velocity))), v,
@@ -500,8 +523,8 @@ void safety_write(Driver& driver, double now_s, double t_s, const DriverCommand&
       case CommandMode::Velocity: filter_velocity(s, t_s, dof, v, tau, l); break;
       case CommandMode::Torque: filter_torque(s, t_s, dof, tau, measured.joint_position_rad[i], l); break;
     }
-    // Back at the command: within kRecoveredGap of the position (velocity mode: the velocity as asked).
-    if (s.config.mode == CommandMode::Position && std::abs(s.out.position_rad[i] - q) > kRecoveredGap) recovered = false;
+    // Back at the command: the full limits take the last step (velocity mode: the velocity as asked).
+    if (s.config.mode == CommandMode::Position && !recovered_position(s, dof, l)) recovered = false;
     if (s.config.mode == CommandMode::Velocity && std::abs(s.out.velocity_rad_s[i] - v) > 1e-9) recovered = false;
   }
   if (recovered) s.recovering = false;

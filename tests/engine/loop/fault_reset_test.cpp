@@ -40,7 +40,10 @@ TEST(FaultReset, ApproachClockRestartsAndTheWatchdogStaysQuiet) {
 TEST(FaultReset, ChatterLeavesRoomForScriptedEvents) {
   auto model = load_model(test::default_config());
   auto d = make_session(*model, make_setup(*model, "lift", model->defaults, model->object_index("sphere"), 1, 0.1, true));
-  while (d->events.size() < d->events.capacity()) log_event(*d, EventType::Touch);  // fills what chatter may use
+  // Chatter fills what it may use and is then dropped, short of the buffer's capacity.
+  for (std::size_t i = 0; i < d->events.capacity() && d->events_dropped == 0; ++i) log_event(*d, EventType::Touch);
+  ASSERT_GT(d->events_dropped, 0u);
+  EXPECT_LT(d->events.size(), d->events.capacity());
   const std::size_t before = d->events.size();
   log_event(*d, EventType::Release);
   EXPECT_EQ(d->events.size(), before);

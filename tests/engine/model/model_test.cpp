@@ -59,11 +59,16 @@ TEST(Model, DefaultSceneHasTheArmAndTheThreeFingerHand) {
   EXPECT_GE(m->object_index(m->default_object), 0);
 }
 
-TEST(Model, NonConvexMeshLoadsAsItsHullWithAWarning) {
+TEST(Model, NonConvexMeshLoadsAsItsConvexPartsWithoutAHullWarning) {
+  // The mug is not convex: it is decomposed (HACD) into convex parts, so neither the planner nor
+  // ODE grasps its hull, and no "grasping uses its convex hull" warning is due.
   auto m = load_model(test::default_config());
-  bool warned = false;
-  for (const std::string& w : m->warnings) warned = warned || w.find("not convex") != std::string::npos;
-  EXPECT_TRUE(warned) << "the mug is not convex and must be reported";
+  const int mug = m->object_index("mug");
+  ASSERT_GE(mug, 0);
+  const auto* parts = std::get_if<ConvexParts>(&m->objects[static_cast<std::size_t>(mug)].shape);
+  ASSERT_NE(parts, nullptr) << "the mug must keep its shape as convex parts";
+  EXPECT_GE(parts->parts.size(), 2u);
+  for (const std::string& w : m->warnings) EXPECT_EQ(w.find("uses its convex hull"), std::string::npos) << w;
 }
 
 TEST(Model, OtherHandsLoad) {
