@@ -101,7 +101,12 @@ paths:
       - {name: to, in: query, description: last time (s), schema: {type: number}}
     get:
       operationId: exportTelemetry
-      description: The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`.
+      description: >-
+        The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`,
+        streamed in chunks (Transfer-Encoding: chunked) a block of rows at a time: the rows of the window when
+        the request arrived. At most 2 exports run at once (503 with Retry-After beyond). No token is needed:
+        the rows are the telemetry any watcher of the session's WebSocket gets without one, and the cap bounds
+        what exports cost.
       responses:
         '200':
           description: The rows.
@@ -110,6 +115,7 @@ paths:
             application/json: {schema: {$ref: '#/components/schemas/TelemetryExport'}}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '503': {description: 'Two exports are running (code busy); retry after Retry-After seconds.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}

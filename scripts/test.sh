@@ -15,6 +15,13 @@ echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=error
 
+# Hardening (docs/hardening.md): each fuzz target briefly on its corpus (tests/fuzz), then a short soak
+# (8 physical sessions, 20 clients, exports, reconnects; fails on memory growth or a lost client).
+echo "test: fuzz targets, ${FUZZ_SECONDS:-20} s each"
+bash scripts/fuzz.sh all "${FUZZ_SECONDS:-20}"
+echo "test: soak, ${SOAK_SECONDS:-150} s"
+bash scripts/soak.sh "${SOAK_SECONDS:-150}"
+
 # The browser client: its unit tests (Vitest: protocol handling, plot buffers, reconnects), then
 # the end-to-end tests in headless Debian chromium against a real graspd serve (tests/web).
 echo "test: web client unit tests (vitest)"

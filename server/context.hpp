@@ -20,7 +20,8 @@ struct ServerConfig {
   std::size_t max_body_bytes = 64 * 1024;
   double command_rate_hz = 200;           ///< per connection, token bucket
   double command_burst = 200;
-  std::size_t max_connections = 256;
+  std::size_t max_connections = 256;      ///< beyond: 503 with Retry-After
+  double header_timeout_s = 5;            ///< a request's header must arrive within this (idle sockets are closed)
   std::size_t max_reliable_queue = 1024;  ///< events and replies per client before a disconnect
   double publish_rate_hz = 240;           ///< the publisher's tick; client rates are up to 120 Hz
   double max_client_rate_hz = 120;
@@ -35,6 +36,8 @@ struct ServerContext {
   ServerConfig config;
   SessionManager sessions;
   std::atomic<std::size_t> connections{0};
+  std::atomic<int> refusing{0};  ///< connections beyond the cap being answered 503
+  std::atomic<int> exports{0};   ///< telemetry exports streaming (telemetry_export.hpp)
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   ServerContext(ServerConfig c, std::shared_ptr<const engine::Model> model)

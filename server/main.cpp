@@ -1,12 +1,15 @@
 // graspd: the command line. `run` drives a session headless; `params` and `scenarios` list
 // what can be set and run. (`serve` joins when the server exists.)
 #include <CLI/CLI.hpp>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <spdlog/spdlog.h>
 #include <thread>
 
 #include "engine/driver/plugin.hpp"
@@ -14,6 +17,7 @@
 #include "engine/loop/runner.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/bench_rt.hpp"
+#include "server/cli_support.hpp"
 #include "server/server.hpp"
 
 namespace {
@@ -28,6 +32,7 @@ struct RunOptions {
   double duration_s = 6.0;
   std::string csv_path, summary_path, object, config;
   std::uint64_t seed = 1;
+  LoadLimits limits;
   std::vector<std::string> assignments;
   std::string driver, driver_config;       ///< --driver NAME|PATH, --driver-config FILE
   std::vector<std::string> plugin_dirs;    ///< --plugin-dir (default: default_plugin_dirs())
@@ -39,14 +44,7 @@ DriverSpec driver_spec(const std::string& driver, const std::string& config_file
   if (driver.empty() || driver == "sim") return spec;
   spec.name_or_path = driver;
   spec.plugin_dirs = dirs.empty() ? default_plugin_dirs() : dirs;
-  if (!config_file.empty()) {
-    std::ifstream in(config_file);
-    if (!in) throw std::runtime_error(config_file + ": cannot read the driver configuration");
-    std::stringstream text;
-    text << in.rdbuf();
-    spec.config_json = text.str();
-    if (spec.config_json.size() > 1 << 20) throw std::runtime_error(config_file + ": larger than 1 MiB");
-  }
+  if (!config_file.empty()) spec.config_json = read_text_file(config_file, 1u << 20);  // a driver configuration: at most 1 MiB
   return spec;
 }
 
@@ -57,16 +55,16 @@ void ensure_parent(const std::string& path) {
 
 int run(const RunOptions& o) {
   if (o.physics != "none" && o.physics != "ode") {
-    std::cerr << "graspd run: --physics must be 'ode' (the ODE world, default) or 'none' (the hand follows the plan)\n";
+    spdlog::error("graspd run: --physics must be 'ode' (the ODE world, default) or 'none' (the hand follows the plan)");
     return 2;
   }
   if (!(o.duration_s > 0.0) || o.duration_s > 3600.0) {
-    std::cerr << "graspd run: --duration must be in (0, 3600] s\n";
+    spdlog::error("graspd run: --duration must be in (0, 3600] s");
     return 2;
   }
   const std::string config = o.config.empty() ? default_config_path() : o.config;
-  auto model = load_model_with_object(config, o.object);
-  for (const std::string& w : model->warnings) std::cerr << "warning: " << w << '\n';
+  auto model = load_model_with_object(config, o.object, o.limits);
+  graspd::server::log_model_warnings(*model, model->default_object);
   Params params = model->defaults;
   for (const std::string& a : o.assignments) apply_assignment(params, a);
   const SessionSetup setup =
@@ -154,6 +152,7 @@ int run(const RunOptions& o) {
     std::ofstream out(o.csv_path);
     if (!out) throw std::runtime_error(o.csv_path + ": cannot write the CSV");
     data->recording.write_csv(out);
+    graspd::server::finish_output(out, o.csv_path, "the CSV");
     std::cout << "csv: " << fs::absolute(o.csv_path).string() << '\n';
   }
   if (!o.summary_path.empty()) {
@@ -161,15 +160,21 @@ int run(const RunOptions& o) {
     std::ofstream out(o.summary_path);
     if (!out) throw std::runtime_error(o.summary_path + ": cannot write the summary");
     out << summary.dump(2) << '\n';
+    graspd::server::finish_output(out, o.summary_path, "the summary");
     std::cout << "summary: " << fs::absolute(o.summary_path).string() << '\n';
   }
   const auto& conv = summary["convergence"];
   std::cout << "scenario " << o.scenario << ", object " << summary["object"].get<std::string>() << ": "
             << (summary["success"].get<bool>() ? "success" : "FAILED") << ", initial convergence "
-            << conv["initial_s"].dump() << " s";
+            << graspd::server::seconds_text(conv["initial_s"], params.dt_s);
   for (const auto& r : conv["recoveries"])
-    std::cout << ", " << r["event"].get<std::string>() << " recovery " << r["recovery_s"].dump() << " s";
+    std::cout << ", " << r["event"].get<std::string>() << " recovery " << graspd::server::seconds_text(r["recovery_s"], params.dt_s);
   std::cout << '\n';
+  std::cout.flush();
+  if (!std::cout) {
+    spdlog::error("graspd run: cannot write to the standard output");
+    return 1;
+  }
   return 0;
 }
 
@@ -178,6 +183,10 @@ int run(const RunOptions& o) {
 int main(int argc, char** argv) {
   CLI::App app{"graspd: sensor-feedback grasping after Namiki and Ishikawa (1996)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("graspd ") + GRASPD_VERSION);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "diagnostics on stderr at this level and above: trace, debug, info, warn, error, off")
+      ->capture_default_str()->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
 
   RunOptions o;
   auto* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
@@ -189,7 +198,10 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--csv", o.csv_path, "write the telemetry, one row per 1 ms step");
   run_cmd->add_option("--summary", o.summary_path, "write the summary JSON");
   run_cmd->add_option("--object", o.object, "built-in object name or a mesh file (OBJ, STL, PLY, glTF)");
-  run_cmd->add_option("--seed", o.seed, "seed of every random source")->capture_default_str();
+  run_cmd->add_option("--seed", o.seed, "seed of every random source (an integer in [0, 2^64-1])")
+      ->capture_default_str()->check(graspd::server::UnsignedInteger);
+  run_cmd->add_option("--max-file-bytes", o.limits.max_file_bytes, "largest file any loader reads (config, hand, URDF, mesh)")
+      ->capture_default_str()->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 32));
   run_cmd->add_option("--set", o.assignments, "key=value (graspd params lists the keys)");
   run_cmd->add_option("--config", o.config, "scene configuration (default: assets/config/default.json)");
   run_cmd->add_option("--driver", o.driver, "sim (default), or a robot driver plugin NAME or PATH (implies --realtime)");
@@ -210,15 +222,21 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--token", serve_token, "token for control (default: env GRASPD_TOKEN)");
   serve_cmd->add_option("--web", serve_o.config.web_dir, "folder of the built web client, served at /");
   serve_cmd->add_option("--max-sessions", serve_o.config.manager.max_sessions, "sessions at most")
-      ->capture_default_str();
+      ->capture_default_str()->check(CLI::Range(1, 256));
+  serve_cmd->add_option("--max-connections", serve_o.config.max_connections, "HTTP and WebSocket connections at most (beyond: 503)")
+      ->capture_default_str()->check(CLI::Range(1, 4096));
+  serve_cmd->add_option("--header-timeout", serve_o.config.header_timeout_s, "seconds for a request's header to arrive")
+      ->capture_default_str()->check(graspd::server::finite_range(0.1, 300));
+  serve_cmd->add_option("--max-file-bytes", serve_o.limits.max_file_bytes, "largest file any loader reads (config, hand, URDF, mesh)")
+      ->capture_default_str()->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 32));
   serve_cmd->add_option("--config", serve_o.scene_config, "scene configuration (default: assets/config/default.json)");
   serve_cmd->add_option("--allow-origin", serve_o.config.allowed_origins,
                         "WebSocket Origin allowed (repeat; default: the server's own)");
   serve_cmd->add_option("--idle-expiry", serve_o.config.manager.idle_expiry_s, "seconds before an idle session is deleted")
-      ->capture_default_str();
+      ->capture_default_str()->check(graspd::server::finite_range(1, 7 * 86400.0));
   serve_cmd->add_option("--recording-window", serve_o.config.manager.recording_window_s,
-                        "seconds of 1 kHz telemetry kept per session")
-      ->capture_default_str();
+                        "seconds of 1 kHz telemetry kept per session (at most 600: about 0.5 GB per session)")
+      ->capture_default_str()->check(graspd::server::finite_range(1, 600));
   serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
   serve_cmd->add_flag_function(
       "--realtime-io", [&serve_o](std::int64_t) { serve_o.config.io_realtime_priority = 10; },
@@ -255,6 +273,7 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--plugin-dir", serve_plugin_dirs, "a folder driver plugins load from (repeat)");
 
   CLI11_PARSE(app, argc, argv);
+  graspd::server::configure_logging(log_level);
   try {
     if (run_cmd->parsed()) return run(o);
     if (bench_cmd->parsed())
@@ -285,7 +304,7 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const std::exception& e) {
-    std::cerr << "graspd: " << e.what() << '\n';
+    spdlog::error("graspd: {}", e.what());
     return 1;
   }
   return 0;

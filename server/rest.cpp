@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "engine/scenario/scenario.hpp"
+#include "server/safe_text.hpp"
 #include "server/ws.hpp"
 
 namespace graspd::server {
@@ -23,7 +24,7 @@ StringResponse json_response(const StringRequest& req, unsigned status, const js
   res.set(http::field::content_type, "application/json");
   res.set(http::field::cache_control, "no-store");
   res.keep_alive(req.keep_alive());
-  res.body() = body.dump();
+  res.body() = dump_json(body);
   res.prepare_payload();
   return res;
 }
@@ -99,7 +100,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
   if (mutating) {
     const auto origin = req.find(http::field::origin);
     if (origin != req.end() && !ctx.origin_allowed(std::string(origin->value())))
-      return error_response(req, 403, "forbidden_origin", "Origin '" + std::string(origin->value()) + "' is not allowed");
+      return error_response(req, 403, "forbidden_origin", "Origin '" + printable(origin->value(), 100) + "' is not allowed");
     const auto [token, present] = bearer_token(req);
     const int ok = ctx.check_token(token, present);
     if (ok < 0) return error_response(req, 401, "unauthorized", "the token is wrong");
@@ -107,7 +108,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
   }
 
   static const std::string prefix = "/api/v1";
-  if (path.rfind(prefix, 0) != 0) return error_response(req, 404, "not_found", "unknown API path " + path + " (the API is under /api/v1)");
+  if (path.rfind(prefix, 0) != 0) return error_response(req, 404, "not_found", "unknown API path " + printable(path) + " (the API is under /api/v1)");
   const std::string p = path.substr(prefix.size());
   auto& mgr = ctx.sessions;
 
@@ -115,7 +116,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     if (method != http::verb::get) return error_response(req, 405, "method_not_allowed", "use GET");
     return json_response(req, 200,
                          {{"status", "ok"},
-                          {"version", "0.1.0"},
+                          {"version", GRASPD_VERSION},
                           {"sessions", mgr.list().size()},
                           {"max_sessions", ctx.config.manager.max_sessions},
                           {"connections", ctx.connections.load()},
@@ -221,7 +222,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
   if (std::regex_match(p, m, session_re)) {
     const std::string id = m[1].str(), sub = m[2].str();
     static const std::regex id_re("^s[0-9]{1,12}$");
-    if (!std::regex_match(id, id_re)) return error_response(req, 400, "bad_id", "'" + id.substr(0, 40) + "' is not a session id (s<number>)");
+    if (!std::regex_match(id, id_re)) return error_response(req, 400, "bad_id", "'" + printable(id, 40) + "' is not a session id (s<number>)");
     auto s = mgr.find(id);
     if (!s) return error_response(req, 404, "unknown_session", "session '" + id + "' does not exist");
     s->touch();
@@ -268,7 +269,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     res.prepare_payload();
     return res;
   }
-  return error_response(req, 404, "not_found", "unknown API path " + path);
+  return error_response(req, 404, "not_found", "unknown API path " + printable(path));
 }
 
 }  // namespace graspd::server

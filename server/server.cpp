@@ -6,14 +6,19 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <array>
 #include <cstring>
 #include <iostream>
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <thread>
 
 #include "engine/model/model.hpp"
+#include "server/http_request.hpp"
 #include "server/rest.hpp"
+#include "server/safe_text.hpp"
+#include "server/telemetry_export.hpp"
 #include "server/static_files.hpp"
 #include "server/ws.hpp"
 
@@ -70,10 +75,18 @@ std::string query_value(const std::string& target, const std::string& key, bool&
   }
 }
 
-// One HTTP connection: reads requests, answers them, or hands the socket to a WsSession.
+// One HTTP connection: reads requests, answers them, or hands the socket to a WsSession. The
+// header of each request must arrive within the header timeout (a few seconds: idle sockets do
+// not hold connection slots), its body within 30 s. Whatever the parser refuses is answered
+// (http_request.hpp) before the close; every answer is one access-log line.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) { ++ctx_.connections; }
+  HttpSession(tcp::socket&& socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) {
+    ++ctx_.connections;
+    beast::error_code ec;
+    const auto remote = stream_.socket().remote_endpoint(ec);
+    remote_ = ec ? std::string("?") : remote.address().to_string() + ":" + std::to_string(remote.port());
+  }
   ~HttpSession() { --ctx_.connections; }
   void run() {
     net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
@@ -83,57 +96,124 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void do_read() {
     parser_.emplace();
     parser_->body_limit(ctx_.config.max_body_bytes);
-    parser_->header_limit(16 * 1024);
+    parser_->header_limit(kMaxHeaderBytes);
+    stream_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(ctx_.config.header_timeout_s)));
+    http::async_read_header(stream_, buffer_, *parser_,
+                            beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+  }
+
+  void on_header(beast::error_code ec, std::size_t) {
+    if (ec) return on_read_error(ec);
+    started_ = std::chrono::steady_clock::now();
+    if (auto refused = refuse_version(parser_->get())) return send_refusal(std::move(*refused));
     stream_.expires_after(std::chrono::seconds(30));
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
   }
 
-  void on_read(beast::error_code ec, std::size_t) {
-    if (ec == http::error::end_of_stream) return close();
-    if (ec == http::error::body_limit) {
-      StringRequest req;
-      req.version(11);
-      req.keep_alive(false);
-      return send(error_response(req, 413, "too_large", "the body is larger than 65536 bytes"));
-    }
-    if (ec) return close();
-    StringRequest req = parser_->release();
-    if (websocket::is_upgrade(req)) return upgrade(std::move(req));
-    send(handle(req));
+  void on_read_error(beast::error_code ec) {
+    if (ec == http::error::end_of_stream || ec == net::error::eof || ec == net::error::connection_reset ||
+        ec == net::error::operation_aborted)
+      return close();
+    // The header (or the body) did not arrive in time: the stream has closed the socket already.
+    if (ec == beast::error::timeout) return close();
+    const auto data = buffer_.data();
+    const std::string_view buffered(static_cast<const char*>(data.data()), data.size());
+    send_refusal(refusal_for_parse_error(ec, buffered, ctx_.config.max_body_bytes));
   }
 
-  StringResponse handle(const StringRequest& req) {
-    const std::string target(req.target());
-    if (target.rfind("/api/", 0) == 0 || target == "/api") {
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec) return on_read_error(ec);
+    StringRequest req = parser_->release();
+    method_ = std::string(req.method_string());
+    target_ = std::string(req.target());
+    if (websocket::is_upgrade(req)) {
       try {
-        return handle_rest(ctx_, req);
-      } catch (const std::exception& e) {
-        return error_response(req, 500, "internal", e.what());
+        return upgrade(std::move(req));
+      } catch (const std::exception& e) {  // the io boundary: an answer and a log line
+        spdlog::error("upgrade {}: {}", printable(target_), e.what());
+        return send_refusal(error_response(refusal_request(), 500, "internal", "the upgrade failed (logged)"));
       }
     }
-    if (req.method() != http::verb::get && req.method() != http::verb::head)
-      return error_response(req, 405, "method_not_allowed", "static files: use GET");
-    if (ctx_.config.web_dir.empty()) {
-      if (target == "/" || target.rfind("/?", 0) == 0) {
-        StringResponse res{http::status::ok, req.version()};
-        res.set(http::field::content_type, "text/html; charset=utf-8");
-        res.body() = "<!doctype html><title>graspd</title><p>graspd serves the API at <a href=\"/api/v1/health\">/api/v1</a>; "
-                     "start with --web DIR to serve the web client.</p>";
-        res.keep_alive(req.keep_alive());
-        res.prepare_payload();
-        return res;
+    try {
+      if (auto exported = match_telemetry_export(ctx_, req)) {
+        if (auto* res = std::get_if<StringResponse>(&*exported)) return send(std::move(*res));
+        return stream_export(std::move(std::get<std::unique_ptr<TelemetryExport>>(*exported)), req);
       }
-      return error_response(req, 404, "not_found", "no web client is served (start with --web DIR)");
+    } catch (const std::exception& e) {  // the io boundary: an answer and a log line
+      spdlog::error("export {}: {}", printable(target_), e.what());
+      return send(error_response(req, 500, "internal", "the export failed (logged)"));
     }
-    StaticResult r = serve_static(ctx_.config.web_dir, target);
-    StringResponse res{static_cast<http::status>(r.status), req.version()};
-    res.set(http::field::server, "graspd");
-    res.set(http::field::content_type, r.content_type);
-    res.set("X-Content-Type-Options", "nosniff");
-    res.keep_alive(req.keep_alive());
-    if (req.method() != http::verb::head) res.body() = std::move(r.body);
-    res.prepare_payload();
-    return res;
+    send(answer_request(ctx_, req));
+  }
+
+  // A telemetry export: the header, then one HTTP chunk per block of rows, each written before
+  // the next is formatted (telemetry_export.hpp).
+  void stream_export(std::unique_ptr<TelemetryExport> exported, const StringRequest& req) {
+    export_ = std::move(exported);
+    export_keep_alive_ = req.keep_alive();
+    export_bytes_ = 0;
+    auto res = std::make_shared<http::response<http::empty_body>>(http::status::ok, req.version());
+    res->set(http::field::server, "graspd");
+    res->set(http::field::content_type, export_->content_type());
+    res->set(http::field::cache_control, "no-store");
+    res->chunked(true);
+    res->keep_alive(req.keep_alive());
+    auto sr = std::make_shared<http::response_serializer<http::empty_body>>(*res);
+    stream_.expires_after(std::chrono::seconds(30));
+    http::async_write_header(stream_, *sr, [self = shared_from_this(), res, sr](beast::error_code ec, std::size_t) {
+      if (ec) return self->end_export(false);
+      self->write_export_chunk();
+    });
+  }
+
+  void write_export_chunk() {
+    std::optional<std::string> piece;
+    try {
+      piece = export_->next_chunk();
+    } catch (const std::exception& e) {  // mid-stream: the status is sent, so the connection is dropped
+      spdlog::error("export {}: {}", printable(target_), e.what());
+      return end_export(false);
+    }
+    stream_.expires_after(std::chrono::seconds(30));
+    if (!piece) {
+      return net::async_write(stream_, http::make_chunk_last(), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+        self->end_export(!ec);
+      });
+    }
+    export_chunk_ = std::move(*piece);
+    export_bytes_ += export_chunk_.size();
+    if (export_chunk_.empty()) return net::post(stream_.get_executor(), beast::bind_front_handler(&HttpSession::write_export_chunk, shared_from_this()));
+    net::async_write(stream_, http::make_chunk(net::buffer(export_chunk_)), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return self->end_export(false);
+      self->write_export_chunk();
+    });
+  }
+
+  void end_export(bool complete) {
+    log_access(complete ? 200 : 499, export_bytes_);
+    export_.reset();
+    export_chunk_.clear();
+    export_chunk_.shrink_to_fit();
+    if (!complete) return close();
+    if (!export_keep_alive_) return linger_close();
+    do_read();
+  }
+
+  static StringRequest refusal_request() {
+    StringRequest req;
+    req.version(11);
+    req.keep_alive(false);
+    return req;
+  }
+
+  void send_refusal(StringResponse res) {
+    res.keep_alive(false);
+    if (method_.empty() && parser_ && parser_->is_header_done()) {
+      method_ = std::string(parser_->get().method_string());
+      target_ = std::string(parser_->get().target());
+    }
+    send(std::move(res));
   }
 
   void upgrade(StringRequest req) {
@@ -142,14 +222,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     // Origin allow-list.
     const auto origin = req.find(http::field::origin);
     if (origin != req.end() && !ctx_.origin_allowed(std::string(origin->value())))
-      return reject(req, 403, "forbidden_origin", "Origin '" + std::string(origin->value()) + "' is not allowed");
+      return reject(req, 403, "forbidden_origin", "Origin '" + printable(origin->value(), 100) + "' is not allowed");
     static const std::string pre = "/api/v1/sessions/", post = "/ws";
     if (path.rfind(pre, 0) != 0 || path.size() <= pre.size() + post.size() ||
         path.compare(path.size() - post.size(), post.size(), post) != 0)
       return reject(req, 404, "not_found", "WebSocket endpoint is /api/v1/sessions/{id}/ws");
     const std::string id = path.substr(pre.size(), path.size() - pre.size() - post.size());
     auto session = ctx_.sessions.find(id);
-    if (!session) return reject(req, 404, "unknown_session", "session '" + id.substr(0, 40) + "' does not exist");
+    if (!session) return reject(req, 404, "unknown_session", "session '" + printable(id, 40) + "' does not exist");
     // Token: header, subprotocol graspd.token.T, or ?token=T.
     std::string token, subprotocol;
     bool present = false;
@@ -181,6 +261,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     if (ok < 0) return reject(req, 401, "unauthorized", "the token is wrong");
     if (ctx_.connections.load() > ctx_.config.max_connections)
       return reject(req, 503, "capacity", "too many connections");
+    log_access(101, 0);
     auto ws = std::make_shared<WsSession>(stream_.release_socket(), ctx_, session, ok == 1, subprotocol);
     ws->run(std::move(req));
   }
@@ -191,12 +272,39 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     send(std::move(res));
   }
 
+  void log_access(unsigned status, std::size_t bytes) {
+    const double ms = method_.empty() ? 0.0
+                                      : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started_).count();
+    spdlog::info("access {} \"{} {}\" {} {} {:.1f}ms", remote_, method_.empty() ? "-" : printable(method_, 20),
+                 target_.empty() ? "-" : printable(target_, 200), status, bytes, ms);
+    method_.clear();
+    target_.clear();
+  }
+
   void send(StringResponse res) {
     auto sp = std::make_shared<StringResponse>(std::move(res));
     const bool close_after = !sp->keep_alive();
+    log_access(sp->result_int(), sp->body().size());
+    stream_.expires_after(std::chrono::seconds(30));
     http::async_write(stream_, *sp, [self = shared_from_this(), sp, close_after](beast::error_code ec, std::size_t) {
-      if (ec || close_after) return self->close();
+      if (ec) return self->close();
+      if (close_after) return self->linger_close();
       self->do_read();
+    });
+  }
+
+  // After an answer that closes: stop sending, then read and drop what the client still sends
+  // for up to a second, so that the close does not reset the connection before the client has
+  // read the answer.
+  void linger_close() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream_.expires_after(std::chrono::seconds(1));
+    drain();
+  }
+  void drain() {
+    stream_.async_read_some(net::buffer(drain_buffer_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (!ec) self->drain();
     });
   }
 
@@ -209,6 +317,51 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_;
   ServerContext& ctx_;
   std::optional<http::request_parser<http::string_body>> parser_;
+  std::string remote_, method_, target_;
+  std::chrono::steady_clock::time_point started_;
+  std::array<char, 4096> drain_buffer_{};
+  std::unique_ptr<TelemetryExport> export_;
+  std::string export_chunk_;
+  std::size_t export_bytes_ = 0;
+  bool export_keep_alive_ = false;
+};
+
+// Answers a connection beyond the cap with 503 and Retry-After instead of a silent close, then
+// drops it (at most 1 s later). Holds no connection slot; beyond kMaxRefusing at once, extra
+// sockets are closed at once (each holds a file descriptor).
+class Refuser : public std::enable_shared_from_this<Refuser> {
+ public:
+  static constexpr int kMaxRefusing = 64;
+  Refuser(tcp::socket&& socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) { ++ctx_.refusing; }
+  ~Refuser() { --ctx_.refusing; }
+  void run() {
+    StringRequest req;
+    req.version(11);
+    req.keep_alive(false);
+    res_ = error_response(req, 503, "capacity",
+                          "the server has " + std::to_string(ctx_.config.max_connections) + " connections open; retry shortly");
+    res_.set(http::field::retry_after, "1");
+    res_.keep_alive(false);
+    res_.prepare_payload();
+    stream_.expires_after(std::chrono::seconds(1));
+    http::async_write(stream_, res_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return;
+      beast::error_code ignored;
+      self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      self->drain();
+    });
+  }
+
+ private:
+  void drain() {
+    stream_.async_read_some(net::buffer(buf_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (!ec) self->drain();
+    });
+  }
+  beast::tcp_stream stream_;
+  ServerContext& ctx_;
+  StringResponse res_;
+  std::array<char, 2048> buf_{};
 };
 
 class Listener : public std::enable_shared_from_this<Listener> {
@@ -237,9 +390,16 @@ class Listener : public std::enable_shared_from_this<Listener> {
     if (ec == net::error::operation_aborted) return;
     if (!ec) {
       if (ctx_.connections.load() >= ctx_.config.max_connections) {
-        beast::error_code ignored;
-        socket.close(ignored);
+        if (ctx_.refusing.load() < Refuser::kMaxRefusing) {
+          std::make_shared<Refuser>(std::move(socket), ctx_)->run();
+        } else {
+          beast::error_code ignored;
+          socket.close(ignored);
+        }
+        if (!warned_full_) spdlog::warn("the connection cap ({}) is reached: new connections get 503", ctx_.config.max_connections);
+        warned_full_ = true;
       } else {
+        warned_full_ = false;
         std::make_shared<HttpSession>(std::move(socket), ctx_)->run();
       }
     }
@@ -248,6 +408,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
   net::io_context& ioc_;
   tcp::acceptor acceptor_;
   ServerContext& ctx_;
+  bool warned_full_ = false;
 };
 
 // Moves loop output to the clients: every publish period, per session, drains the loop's rows
@@ -403,12 +564,11 @@ class Publisher : public std::enable_shared_from_this<Publisher> {
 int serve(ServeOptions o) {
   ServerConfig& c = o.config;
   if (!is_loopback(c.host) && c.token.empty()) {
-    std::cerr << "graspd serve: refusing to listen on " << c.host
-              << " without a token: pass --token T or set GRASPD_TOKEN (or bind 127.0.0.1)\n";
+    spdlog::error("graspd serve: refusing to listen on {} without a token: pass --token T or set GRASPD_TOKEN (or bind 127.0.0.1)", c.host);
     return 2;
   }
-  auto model = engine::load_model(o.scene_config.empty() ? engine::default_config_path() : o.scene_config);
-  for (const auto& w : model->warnings) std::cerr << "warning: " << w << '\n';
+  auto model = engine::load_model(o.scene_config.empty() ? engine::default_config_path() : o.scene_config, o.limits);
+  for (const auto& w : model->warnings) spdlog::warn("{}", w);  // once per asset: the scene loads once
 
   configure_admission(*model, o.capacity_file, c.manager);
 
@@ -418,14 +578,14 @@ int serve(ServeOptions o) {
   beast::error_code ec;
   const auto address = net::ip::make_address(c.host == "localhost" ? "127.0.0.1" : c.host, ec);
   if (ec) {
-    std::cerr << "graspd serve: --host " << c.host << " is not an IP address\n";
+    spdlog::error("graspd serve: --host {} is not an IP address", c.host);
     return 2;
   }
   std::shared_ptr<Listener> listener;
   try {
     listener = std::make_shared<Listener>(ioc, tcp::endpoint(address, c.port), *ctx);
   } catch (const std::exception& e) {
-    std::cerr << "graspd serve: cannot listen on " << c.host << ":" << c.port << ": " << e.what() << '\n';
+    spdlog::error("graspd serve: cannot listen on {}:{}: {}", c.host, c.port, e.what());
     return 1;
   }
   ctx->config.port = listener->port();  // port 0: the chosen one (the Origin default uses it)
@@ -435,7 +595,7 @@ int serve(ServeOptions o) {
 
   net::signal_set signals(ioc, SIGINT, SIGTERM);
   signals.async_wait([&](beast::error_code, int sig) {
-    std::cout << "graspd serve: signal " << sig << ", shutting down" << std::endl;
+    spdlog::info("graspd serve: signal {}, shutting down", sig);
     listener->stop();
     publisher->stop();
     for (const auto& s : ctx->sessions.list())
@@ -459,8 +619,7 @@ int serve(ServeOptions o) {
       sched_param sp{};
       sp.sched_priority = io_priority;
       if (const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); err != 0)
-        std::cerr << "warning: SCHED_FIFO for the io threads not granted (" << std::strerror(err)
-                  << "); they run with ordinary scheduling\n";
+        spdlog::warn("SCHED_FIFO for the io threads not granted ({}); they run with ordinary scheduling", std::strerror(err));
     }
     ioc.run();
   };
@@ -469,7 +628,7 @@ int serve(ServeOptions o) {
   run_io();
   for (auto& t : threads) t.join();
   ctx->sessions.stop_all();
-  std::cout << "graspd serve: stopped" << std::endl;
+  spdlog::info("graspd serve: stopped");
   return 0;
 }
 

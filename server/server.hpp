@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "engine/model/model.hpp"
 #include "server/context.hpp"
 
 namespace graspd::server {
@@ -13,6 +14,7 @@ struct ServeOptions {
   ServerConfig config;
   std::string scene_config;  ///< scene configuration file (default: assets/config/default.json)
   std::string capacity_file;  ///< a bench-rt --find-max JSON: its max_sessions caps admission
+  engine::LoadLimits limits;  ///< bounds on the files the scene loads
 };
 
 /// Runs the server until SIGINT/SIGTERM. Returns the process exit code. Prints the URL.

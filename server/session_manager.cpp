@@ -181,6 +181,28 @@ json ServerSession::export_json(double from_s, double to_s) {
   return {{"columns", window_.columns()}, {"rows", rows}};
 }
 
+std::pair<std::uint64_t, std::uint64_t> ServerSession::recording_span() {
+  std::lock_guard lock(mu_);
+  return {window_.total_rows() - window_.size(), window_.total_rows()};
+}
+
+std::size_t ServerSession::copy_recording_rows(std::uint64_t& next_row, std::uint64_t max_rows, std::vector<double>& out) {
+  pump();
+  std::lock_guard lock(mu_);
+  const std::uint64_t oldest = window_.total_rows() - window_.size();
+  if (next_row < oldest) next_row = oldest;
+  const std::uint64_t available = window_.total_rows() - next_row;
+  const auto n = static_cast<std::size_t>(std::min(max_rows, available));
+  const std::size_t cols = window_.column_count();
+  out.resize(n * cols);
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto v = window_.row(static_cast<std::size_t>(next_row - oldest) + r);
+    std::copy(v.begin(), v.end(), out.begin() + static_cast<std::ptrdiff_t>(r * cols));
+  }
+  next_row += n;
+  return n;
+}
+
 json ServerSession::history(double seconds, std::size_t every) {
   std::lock_guard lock(mu_);
   json rows = json::array();

@@ -86,6 +86,12 @@ class ServerSession {
   /// The recording window as CSV or JSON, rows with t in [from, to].
   std::string export_csv(double from_s, double to_s);
   nlohmann::json export_json(double from_s, double to_s);
+  /// For streamed exports: [oldest, end) absolute row numbers of the window now (rows ever
+  /// written count from 0), its columns, and up to `max_rows` rows from `next_row` on copied into
+  /// `out` (row-major; rows overwritten since are skipped), advancing `next_row`. Returns the rows copied.
+  std::pair<std::uint64_t, std::uint64_t> recording_span();
+  const std::vector<std::string>& recording_columns() const { return window_.columns(); }
+  std::size_t copy_recording_rows(std::uint64_t& next_row, std::uint64_t max_rows, std::vector<double>& out);
   /// The last `seconds` of the recording, every `every`-th row (for hello).
   nlohmann::json history(double seconds, std::size_t every);
   nlohmann::json recent_events(std::size_t n);

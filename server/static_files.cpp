@@ -6,13 +6,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/safe_text.hpp"
+
 namespace graspd::server {
 namespace {
 
 namespace fs = std::filesystem;
 
 StaticResult error(unsigned status, const char* code, const std::string& message) {
-  return {status, nlohmann::json{{"error", {{"code", code}, {"message", message}}}}.dump(), "application/json"};
+  return {status, dump_json({{"error", {{"code", code}, {"message", message}}}}), "application/json"};
 }
 
 bool percent_decode(const std::string& in, std::string& out) {
@@ -78,18 +80,18 @@ StaticResult serve_static(const std::string& root, const std::string& target) {
   const fs::path base = fs::canonical(root, ec);
   if (ec) return error(404, "not_found", "no web client is installed");
   const fs::path resolved = fs::weakly_canonical(base / fs::path(decoded.substr(1)), ec);
-  if (ec) return error(404, "not_found", "not found: " + decoded);
+  if (ec) return error(404, "not_found", "not found: " + printable(decoded));
   // The resolved path (symlinks followed) must stay inside the root.
   const std::string b = base.string(), r = resolved.string();
   if (r.size() < b.size() || r.compare(0, b.size(), b) != 0 || (r.size() > b.size() && r[b.size()] != '/'))
     return error(403, "forbidden", "the path leaves the web folder");
-  if (!fs::is_regular_file(resolved, ec)) return error(404, "not_found", "not found: " + decoded);
+  if (!fs::is_regular_file(resolved, ec)) return error(404, "not_found", "not found: " + printable(decoded));
   const auto size = fs::file_size(resolved, ec);
   if (ec || size > 64u * 1024u * 1024u) return error(403, "forbidden", "file too large to serve");
   std::ifstream in(resolved, std::ios::binary);
   std::string body(static_cast<std::size_t>(size), '\0');
   in.read(body.data(), static_cast<std::streamsize>(size));
-  if (!in) return error(404, "not_found", "cannot read " + decoded);
+  if (!in) return error(404, "not_found", "cannot read " + printable(decoded));
   return {200, std::move(body), mime_type(r)};
 }
 

@@ -1,8 +1,11 @@
 #include "server/ws.hpp"
 
+#include "server/safe_text.hpp"
+
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <cstdio>
+#include <spdlog/spdlog.h>
 
 namespace graspd::server {
 
@@ -61,10 +64,10 @@ void WsSession::on_accept(beast::error_code ec) {
                 {"history", session_->history(10.0, 20)},
                 {"recent_events", session_->recent_events(100)}};
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "hello failed: %s\n", e.what());
+    spdlog::error("ws {}: hello failed: {}", session_->id, e.what());
     return fail("internal error");
   }
-  enqueue_reliable(std::make_shared<const std::string>(hello.dump()));
+  enqueue_reliable(std::make_shared<const std::string>(dump_json(hello)));
   do_read();
 }
 
@@ -78,7 +81,12 @@ void WsSession::on_read(beast::error_code ec, std::size_t) {
   } else {
     const std::string text = beast::buffers_to_string(buffer_.data());
     buffer_.consume(buffer_.size());
-    handle_text(text);
+    try {
+      handle_text(text);
+    } catch (const std::exception& e) {  // the io boundary: an answer and a log line, never a terminate
+      spdlog::error("ws {}: message handling failed: {}", session_->id, e.what());
+      reply_error(nullptr, "internal", "the server could not handle this message");
+    }
   }
   if (!closing_) do_read();
 }
@@ -157,7 +165,7 @@ void WsSession::handle_text(const std::string& text) {
   reply(r);
 }
 
-void WsSession::reply(json message) { enqueue_reliable(std::make_shared<const std::string>(message.dump())); }
+void WsSession::reply(json message) { enqueue_reliable(std::make_shared<const std::string>(dump_json(message))); }
 
 void WsSession::reply_error(const json& id, const std::string& code, const std::string& message) {
   json r = error_json({code, message}, id);
@@ -228,7 +236,7 @@ void WsSession::maybe_write() {
   if (closing_) {
     writing_ = true;
     websocket::close_reason cr(websocket::close_code::policy_error);
-    cr.reason = close_reason_.substr(0, 120);
+    cr.reason = printable(close_reason_, 120);
     ws_.async_close(cr, [self = shared_from_this()](beast::error_code) {
       self->writing_ = false;
       self->detach();

@@ -46,3 +46,15 @@ target_compile_definitions(udp_driver_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_
   GRASPD_PLUGIN_DIR="${GRASPD_PLUGIN_OUTPUT_DIR}" GRASPD_FAKE_ROBOT="$<TARGET_FILE:graspd-fake-robot>")
 add_dependencies(udp_driver_test graspd_driver_udp graspd-fake-robot)
 gtest_discover_tests(udp_driver_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+
+# The fuzz targets (tests/fuzz) replayed over their corpus and regressions with the normal compiler.
+add_executable(fuzz_replay_test
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_replay_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_support.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/command_parser_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/http_request_fuzz.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/urdf_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/hand_json_fuzz.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/mesh_fuzz.cpp)
+target_include_directories(fuzz_replay_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fuzz_replay_test PRIVATE graspd_server PkgConfig::URDFDOM GTest::gtest_main)
+target_compile_definitions(fuzz_replay_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GRASPD_FUZZ_SCENE="${PROJECT_SOURCE_DIR}/tests/server/data/scene.json")
+gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT 60)

@@ -24,16 +24,25 @@ namespace {
   throw std::runtime_error(file + ": " + problem);
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+std::string limit_text(std::uint64_t bytes) {
+  std::ostringstream s;
+  if (bytes >= (1u << 20) && bytes % (1u << 20) == 0) s << (bytes >> 20) << " MiB";
+  else s << bytes << " bytes";
+  return s.str();
 }
 
-json parse_json_file(const std::string& path) {
-  const std::string text = read_text(path);
+/// A mesh file must be a regular file within the limit (assimp reads it whole).
+void check_mesh_file(const std::string& path, const LoadLimits& limits) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return;  // load_mesh names the problem
+  if (!fs::is_regular_file(path, ec)) fail(path, "not a regular file (a mesh must be a file)");
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > limits.max_file_bytes)
+    fail(path, "the mesh is larger than the limit of " + limit_text(limits.max_file_bytes) + " (--max-file-bytes)");
+}
+
+json parse_json_file(const std::string& path, const LoadLimits& limits) {
+  const std::string text = read_text_file(path, limits.max_file_bytes);
   try {
     return json::parse(text);
   } catch (const json::exception& e) {
@@ -88,7 +97,7 @@ Pose pose_from_urdf(const urdf::Pose& p) {
 
 std::optional<LinkGeometry> geometry_from_urdf(const urdf::GeometrySharedPtr& g, const urdf::Pose& origin,
                                                const std::string& urdf_dir, const std::string& file,
-                                               const std::string& link_name) {
+                                               const std::string& link_name, const LoadLimits& limits) {
   if (!g) return std::nullopt;
   LinkGeometry out;
   out.link_T_geometry = pose_from_urdf(origin);
@@ -115,6 +124,7 @@ std::optional<LinkGeometry> geometry_from_urdf(const urdf::GeometrySharedPtr& g,
       out.mesh_path = resolve(urdf_dir, path);
       out.mesh_scale = {m->scale.x, m->scale.y, m->scale.z};
       try {
+        check_mesh_file(out.mesh_path, limits);
         LoadedMesh mesh = load_mesh(out.mesh_path, m->scale.x);
         out.shape = std::move(mesh.hull);
       } catch (const std::exception& e) {
@@ -159,11 +169,59 @@ int Model::object_index(const std::string& n) const {
   return -1;
 }
 
-RobotModel load_urdf(const std::string& urdf_path) {
+std::string read_text_file(const std::string& path, std::uint64_t max_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, "cannot open file");
+  std::string text;
+  char chunk[64 * 1024];
+  while (in) {
+    in.read(chunk, sizeof chunk);
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (text.size() + got > max_bytes)
+      fail(path, "larger than the limit of " + limit_text(max_bytes) + " (--max-file-bytes)");
+    text.append(chunk, got);
+  }
+  if (in.bad()) fail(path, "read error");
+  return text;
+}
+
+namespace {
+
+/// Refuses a URDF with more links than the limit, counted on the text before urdfdom builds its
+/// tree (urdfdom recurses along the chain), and one whose joints reach a link twice.
+void check_urdf_shape(const std::string& xml, const std::string& urdf_path, const LoadLimits& limits) {
+  std::size_t links = 0;
+  for (std::size_t pos = xml.find("<link"); pos != std::string::npos; pos = xml.find("<link", pos + 5)) {
+    const char next = pos + 5 < xml.size() ? xml[pos + 5] : ' ';
+    if (next == ' ' || next == '>' || next == '\t' || next == '\n' || next == '\r' || next == '/') ++links;
+  }
+  if (links > limits.max_links)
+    fail(urdf_path, "the URDF has " + std::to_string(links) + " links, more than the limit of " +
+                        std::to_string(limits.max_links));
+}
+
+void check_urdf_tree(const urdf::ModelInterface& m, const std::string& urdf_path) {
+  std::map<std::string, std::string> parent_joint_of;  // child link -> the joint that reaches it
+  for (const auto& [name, joint] : m.joints_) {
+    if (!joint) continue;
+    const auto [it, fresh] = parent_joint_of.emplace(joint->child_link_name, name);
+    if (!fresh)
+      fail(urdf_path, "link '" + joint->child_link_name + "' is the child of two joints ('" + it->second + "' and '" +
+                          name + "'): a URDF must be a tree, without loops");
+    if (joint->child_link_name == joint->parent_link_name)
+      fail(urdf_path, "joint '" + name + "' connects link '" + joint->child_link_name + "' to itself");
+  }
+}
+
+}  // namespace
+
+RobotModel load_urdf(const std::string& urdf_path, const LoadLimits& limits) {
   if (!fs::exists(urdf_path)) fail(urdf_path, "URDF file not found");
-  const std::string xml = read_text(urdf_path);
+  const std::string xml = read_text_file(urdf_path, limits.max_file_bytes);
+  check_urdf_shape(xml, urdf_path, limits);
   urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDF(xml);
   if (!urdf_model) fail(urdf_path, "malformed URDF (urdfdom could not parse it; see the message above)");
+  check_urdf_tree(*urdf_model, urdf_path);
   const auto root = urdf_model->getRoot();
   if (!root) fail(urdf_path, "URDF has no root link");
   const std::string dir = fs::path(urdf_path).parent_path().string();
@@ -174,8 +232,11 @@ RobotModel load_urdf(const std::string& urdf_path) {
 
   // Breadth-first from the root: parents come before children.
   std::vector<std::pair<urdf::LinkConstSharedPtr, int>> queue{{root, -1}};
+  std::set<const urdf::Link*> reached{root.get()};
   for (size_t head = 0; head < queue.size(); ++head) {
     const auto [ulink, parent_joint] = queue[head];
+    if (robot.links.size() >= limits.max_links)
+      fail(urdf_path, "more than the limit of " + std::to_string(limits.max_links) + " links");
     LinkModel link;
     link.name = ulink->name;
     link.parent_joint = parent_joint;
@@ -188,15 +249,19 @@ RobotModel load_urdf(const std::string& urdf_path) {
         fail(urdf_path, "link '" + link.name + "' has a non-finite or negative inertial");
     }
     for (const auto& c : ulink->collision_array)
-      if (auto g = geometry_from_urdf(c->geometry, c->origin, dir, urdf_path, link.name)) link.collisions.push_back(*g);
+      if (auto g = geometry_from_urdf(c->geometry, c->origin, dir, urdf_path, link.name, limits)) link.collisions.push_back(*g);
     for (const auto& v : ulink->visual_array)
-      if (auto g = geometry_from_urdf(v->geometry, v->origin, dir, urdf_path, link.name)) link.visuals.push_back(*g);
+      if (auto g = geometry_from_urdf(v->geometry, v->origin, dir, urdf_path, link.name, limits)) link.visuals.push_back(*g);
     const int link_index = static_cast<int>(robot.links.size());
     if (parent_joint >= 0) robot.joints[parent_joint].child_link = link_index;
     robot.links.push_back(std::move(link));
 
     for (const auto& child : ulink->child_links) {
+      if (!child || !reached.insert(child.get()).second)
+        fail(urdf_path, "link '" + (child ? child->name : std::string("?")) + "' is reached twice from the root: "
+                        "a URDF must be a tree, without loops");
       const auto& uj = child->parent_joint;
+      if (!uj) fail(urdf_path, "link '" + child->name + "' has no parent joint");
       JointModel joint;
       joint.name = uj->name;
       joint.parent_link = link_index;
@@ -236,7 +301,8 @@ RobotModel load_urdf(const std::string& urdf_path) {
 }
 
 ObjectModel object_from_mesh(const std::string& path, double mass_kg, double scale,
-                             std::vector<std::string>& warnings) {
+                             std::vector<std::string>& warnings, const LoadLimits& limits) {
+  check_mesh_file(path, limits);
   LoadedMesh mesh = load_mesh(path, scale);
   ObjectModel obj;
   obj.name = fs::path(path).stem().string();
@@ -259,7 +325,7 @@ ObjectModel object_from_mesh(const std::string& path, double mass_kg, double sca
 namespace {
 
 ObjectModel object_from_json_value(const json& j, const std::string& base_dir, const std::string& file,
-                                   std::vector<std::string>& warnings) {
+                                   std::vector<std::string>& warnings, const LoadLimits& limits = {}) {
   if (!j.is_object()) fail(file, "each object must be a JSON object");
   if (!j.contains("name") || !j["name"].is_string()) fail(file, "an object has no \"name\" string");
   const std::string name = j["name"].get<std::string>();
@@ -271,7 +337,7 @@ ObjectModel object_from_json_value(const json& j, const std::string& base_dir, c
     const double scale = j.contains("scale") ? finite_number(j["scale"], what + ".scale", file) : 1.0;
     if (scale <= 0.0) fail(file, what + ".scale must be positive");
     try {
-      obj = object_from_mesh(resolve(base_dir, j["mesh"].get<std::string>()), mass, scale, warnings);
+      obj = object_from_mesh(resolve(base_dir, j["mesh"].get<std::string>()), mass, scale, warnings, limits);
     } catch (const std::runtime_error& e) {
       fail(file, what + ": " + e.what());
     }
@@ -435,12 +501,13 @@ HandModel load_hand(const json& j, const RobotModel& robot, const std::string& f
   return hand;
 }
 
-std::vector<ObjectModel> load_objects(const std::string& path, std::vector<std::string>& warnings) {
-  const json j = parse_json_file(path);
+std::vector<ObjectModel> load_objects(const std::string& path, std::vector<std::string>& warnings,
+                                      const LoadLimits& limits) {
+  const json j = parse_json_file(path, limits);
   if (!j.is_array()) fail(path, "the objects file must hold a JSON array");
   std::vector<ObjectModel> objects;
   const std::string dir = fs::path(path).parent_path().string();
-  for (const json& o : j) objects.push_back(object_from_json_value(o, dir, path, warnings));
+  for (const json& o : j) objects.push_back(object_from_json_value(o, dir, path, warnings, limits));
   return objects;
 }
 
@@ -458,26 +525,26 @@ ObjectModel object_from_json(const std::string& json_text, const std::string& ba
   return object_from_json_value(j, base_dir, origin_for_errors, warnings);
 }
 
-std::shared_ptr<const Model> load_model(const std::string& config_path) {
+std::shared_ptr<const Model> load_model(const std::string& config_path, const LoadLimits& limits) {
   auto model = std::make_shared<Model>();
   model->config_path = fs::absolute(config_path).lexically_normal().string();
   const std::string& file = model->config_path;
   if (!fs::exists(file)) fail(file, "scene configuration not found");
-  const json scene = parse_json_file(file);
+  const json scene = parse_json_file(file, limits);
   if (!scene.is_object()) fail(file, "the scene configuration must be a JSON object");
   const std::string dir = fs::path(file).parent_path().string();
 
   if (!scene.contains("hand") || !scene["hand"].is_string()) fail(file, "missing \"hand\" (path of the hand configuration)");
   const std::string hand_path = resolve(dir, scene["hand"].get<std::string>());
   if (!fs::exists(hand_path)) fail(hand_path, "hand configuration not found (named by " + file + ")");
-  const json hand = parse_json_file(hand_path);
+  const json hand = parse_json_file(hand_path, limits);
   if (!hand.is_object() || !hand.contains("urdf") || !hand["urdf"].is_string()) fail(hand_path, "missing \"urdf\"");
-  model->robot = load_urdf(resolve(fs::path(hand_path).parent_path().string(), hand["urdf"].get<std::string>()));
+  model->robot = load_urdf(resolve(fs::path(hand_path).parent_path().string(), hand["urdf"].get<std::string>()), limits);
   model->hand = load_hand(hand, model->robot, hand_path);
 
   if (scene.contains("objects")) {
     if (!scene["objects"].is_string()) fail(file, "\"objects\" must be a path");
-    model->objects = load_objects(resolve(dir, scene["objects"].get<std::string>()), model->warnings);
+    model->objects = load_objects(resolve(dir, scene["objects"].get<std::string>()), model->warnings, limits);
   }
   if (model->objects.empty()) fail(file, "the scene has no objects");
   model->default_object = scene.value("default_object", model->objects.front().name);
@@ -524,8 +591,9 @@ std::shared_ptr<const Model> load_model(const std::string& config_path) {
 }
 
 std::shared_ptr<const Model> load_model_with_object(const std::string& config_path,
-                                                    const std::string& object_name_or_path) {
-  auto loaded = load_model(config_path);
+                                                    const std::string& object_name_or_path,
+                                                    const LoadLimits& limits) {
+  auto loaded = load_model(config_path, limits);
   if (object_name_or_path.empty() || loaded->object_index(object_name_or_path) >= 0) {
     auto model = std::make_shared<Model>(*loaded);
     if (!object_name_or_path.empty()) model->default_object = object_name_or_path;
@@ -538,7 +606,7 @@ std::shared_ptr<const Model> load_model_with_object(const std::string& config_pa
                              ") nor a mesh file that exists");
   }
   auto model = std::make_shared<Model>(*loaded);
-  ObjectModel obj = object_from_mesh(fs::absolute(object_name_or_path).string(), 0.15, 1.0, model->warnings);
+  ObjectModel obj = object_from_mesh(fs::absolute(object_name_or_path).string(), 0.15, 1.0, model->warnings, limits);
   const int existing = model->object_index(obj.name);
   if (existing >= 0) model->objects[existing] = obj;
   else model->objects.push_back(obj);
