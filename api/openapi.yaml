@@ -149,7 +149,7 @@ components:
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
                      forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
-                     refused]
+                     refused, bad_http, uri_too_long, headers_too_large, http_version_not_supported]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}

@@ -27,10 +27,30 @@ StringResponse closing_error(unsigned status, const std::string& code, const std
   return res;
 }
 
-/// Bytes before the first LF of `buffered` (all of it when there is none).
-std::size_t request_line_length(std::string_view buffered) {
-  const auto lf = buffered.find('\n');
-  return lf == std::string_view::npos ? buffered.size() : lf;
+/// True when what the parser left unconsumed is a request line without its end (the parser
+/// consumes the request line, and complete fields, once it has them): its first delimiter is the
+/// space after the method, where a header field's would be its colon.
+bool unfinished_request_line(std::string_view buffered) {
+  const auto delimiter = buffered.find_first_of(" :\n");
+  return delimiter != std::string_view::npos && buffered[delimiter] == ' ' &&
+         buffered.find('\n') == std::string_view::npos;
+}
+
+/// True when `buffered` holds a well-formed "HTTP/d.d" (or "HTTP/d") ended by CRLF: a version
+/// the parser refuses because it is not 1.x, not a malformed line.
+bool well_formed_other_version(std::string_view buffered) {
+  for (auto at = buffered.find("HTTP/"); at != std::string_view::npos; at = buffered.find("HTTP/", at + 5)) {
+    const std::string_view v = buffered.substr(at + 5);
+    const auto digit = [&](std::size_t i) { return i < v.size() && v[i] >= '0' && v[i] <= '9'; };
+    if (!digit(0)) continue;
+    std::size_t end = 1;
+    if (v.size() > 1 && v[1] == '.') {
+      if (!digit(2)) continue;
+      end = 3;
+    }
+    if (v.substr(end, 2) == "\r\n") return true;
+  }
+  return false;
 }
 
 StringResponse answer_static(ServerContext& ctx, const StringRequest& req, const std::string& target) {
@@ -67,17 +87,14 @@ StringResponse refusal_for_parse_error(const beast::error_code& ec, std::string_
   if (ec == http::error::body_limit)
     return closing_error(413, "too_large", "the body is larger than " + std::to_string(max_body_bytes) + " bytes");
   if (ec == http::error::header_limit || ec == http::error::buffer_overflow) {
-    if (request_line_length(buffered) >= kMaxHeaderBytes / 2)
+    if (unfinished_request_line(buffered))
       return closing_error(414, "uri_too_long", "the request line is longer than " +
-                                                     std::to_string(kMaxHeaderBytes / 2) + " bytes");
+                                                     std::to_string(kMaxHeaderBytes) + " bytes");
     return closing_error(431, "headers_too_large", "the request line and header fields exceed " +
                                                        std::to_string(kMaxHeaderBytes) + " bytes");
   }
-  if (ec == http::error::bad_version) {
-    // A version the parser cannot read at all ("HTTP/x", "HTTP/2" without a minor): not a request
-    // of a protocol this server speaks.
+  if (ec == http::error::bad_version && well_formed_other_version(buffered))
     return closing_error(505, "http_version_not_supported", "only HTTP/1.0 and HTTP/1.1 are served");
-  }
   return closing_error(400, "bad_http", "the request is not valid HTTP/1.1: " + what);
 }
 

@@ -61,12 +61,15 @@ test('GET /%ff of the static client: 404 with valid JSON, server up', async () =
   await alive();
 });
 test('GET of a raw 0xff byte in the path', async () => {
-  await expectAnswer(`GET /\xff\xfe HTTP/1.1\r\nHost: x\r\n${close}\r\n`, 400);
+  const r = await expectAnswer(`GET /\xff\xfe HTTP/1.1\r\nHost: x\r\n${close}\r\n`, 404, 'not_found');
+  assert.match(r.json.error.message, /\\xff\\xfe/);
   await alive();
 });
 test('WebSocket upgrade to /api/v1/sessions/%ff/ws and /\\xff/ws: 404 with valid JSON', async () => {
   const up = 'Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n';
   await expectAnswer(`GET /api/v1/sessions/%ff/ws HTTP/1.1\r\nHost: x\r\n${up}\r\n`, 404, 'unknown_session');
+  const r = await expectAnswer(`GET /api/v1/sessions/\xff/ws HTTP/1.1\r\nHost: x\r\n${up}\r\n`, 404, 'unknown_session');
+  assert.match(r.json.error.message, /\\xff/);
   await alive();
 });
 test('WebSocket upgrade with Origin: http://\\xff: 403 with valid JSON', async () => {
@@ -83,7 +86,7 @@ test('a 39-character id followed by é (cut in half at 40 bytes): 400 bad_id wit
   const idText = 's' + '1'.repeat(38);
   const r = await expectAnswer(Buffer.concat([Buffer.from(`GET /api/v1/sessions/${idText}`), Buffer.from('é'), Buffer.from(` HTTP/1.1\r\nHost: x\r\n${close}\r\n`)]), 400, 'bad_id');
   assert.ok(r.json.error.message.includes(idText));
-  const r2 = await expectAnswer(Buffer.concat([Buffer.from(`GET /api/v1/sessions/${idText}`), Buffer.from([0xc3]), Buffer.from(` HTTP/1.1\r\nHost: x\r\n${close}\r\n`)]), 400, 'bad_id');
+  const r2 = await expectAnswer(Buffer.concat([Buffer.from('GET /api/v1/sessions/s1'), Buffer.from([0xc3]), Buffer.from(` HTTP/1.1\r\nHost: x\r\n${close}\r\n`)]), 400, 'bad_id');
   assert.match(r2.json.error.message, /\\xc3/);
   await alive();
 });
