@@ -72,7 +72,7 @@ std::optional<std::string> TelemetryExport::next_chunk() {
     started_ = true;
     out = header_chunk();
   }
-  while (next_row_ < end_row_ && out.size() < 64 * 1024) {
+  while (next_row_ < end_row_ && out.size() < kExportChunkBytes) {
     block_rows_ = session_->copy_recording_rows(next_row_, std::min<std::uint64_t>(kExportBlockRows, end_row_ - next_row_), block_);
     if (block_rows_ == 0) break;
     format_rows(out);

@@ -18,8 +18,11 @@ namespace graspd::server {
 
 /// Exports that stream at once (each holds one block and one chunk in memory).
 inline constexpr int kMaxConcurrentExports = 2;
-/// Rows copied from the window per chunk (about 0.2 MB of CSV for the default scene).
-inline constexpr std::size_t kExportBlockRows = 256;
+/// Rows copied from the window per chunk (about 50 KB of CSV for the default scene).
+inline constexpr std::size_t kExportBlockRows = 64;
+/// A chunk is sent once it holds this much (bytes): the io thread formats no more at a time, so
+/// the publisher's wake-ups wait for at most one chunk's formatting.
+inline constexpr std::size_t kExportChunkBytes = 16 * 1024;
 
 /// One export in progress: produces the chunks in order. Holds an export slot of the context
 /// until destroyed.

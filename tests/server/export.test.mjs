@@ -37,6 +37,18 @@ test('CSV and JSON exports are chunked and hold the window: rows in [from, to], 
 });
 
 test('4 concurrent JSON exports: at most 2 run (503 + Retry-After), a live client keeps its rate, RSS stays bounded', async () => {
+  // The largest step of the session clock between consecutive frames: the publisher sends the
+  // newest tick each time, so a stall of the server shows as a jump in t_s, while a stall of this
+  // test's own event loop (busy reading the exports) only delays frames that keep their spacing.
+  const gap = (from) => {
+    const stamps = live.messages.slice(from).filter((m) => m.op === 'telemetry').map((m) => m.t_s * 1000);
+    let g = 0;
+    for (let i = 1; i < stamps.length; ++i) g = Math.max(g, stamps[i] - stamps[i - 1]);
+    return g;
+  };
+  const quiet = live.messages.length;
+  await sleep(2000);
+  const quietGapMs = gap(quiet);
   const rssBefore = rssMb();
   const start = live.messages.length;
   const t0 = Date.now();
@@ -48,12 +60,10 @@ test('4 concurrent JSON exports: at most 2 run (503 + Retry-After), a live clien
   const elapsed = (Date.now() - t0) / 1000;
   const rssAfter = rssMb();
   const frames = live.messages.slice(start).filter((m) => m.op === 'telemetry');
-  const stamps = frames.map((m) => m.__received_ns / 1e6);
-  let gapMs = 0;
-  for (let i = 1; i < stamps.length; ++i) gapMs = Math.max(gapMs, stamps[i] - stamps[i - 1]);
+  const gapMs = gap(start);
   const ok = results.filter((r) => r.status === 200), busy = results.filter((r) => r.status === 503);
   console.log(`exports: ${ok.length} x 200 (${(ok[0]?.bytes / 1e6).toFixed(1)} MB), ${busy.length} x 503 in ${elapsed.toFixed(2)} s; ` +
-              `live client ${frames.length} frames (${(frames.length / elapsed).toFixed(1)} Hz), largest gap ${gapMs.toFixed(0)} ms; ` +
+              `live client ${frames.length} frames (${(frames.length / elapsed).toFixed(1)} Hz), largest gap ${gapMs.toFixed(0)} ms (${quietGapMs.toFixed(0)} ms without exports); ` +
               `RSS ${rssBefore.toFixed(0)} -> ${rssAfter.toFixed(0)} MB`);
   assert.ok(ok.length >= 2, `${ok.length} exports answered 200`);
   assert.equal(ok.length + busy.length, 4);
@@ -62,7 +72,9 @@ test('4 concurrent JSON exports: at most 2 run (503 + Retry-After), a live clien
     validate(rest('Error'), JSON.parse(b.body));
   }
   for (const o of ok) assert.ok(JSON.parse(o.body).rows.length >= 7000);
-  assert.ok(gapMs < 400, `the live client's telemetry stalled ${gapMs.toFixed(0)} ms`);
+  // Before streaming, four exports stopped a live client for 1.6-2.3 s. The bound allows for a
+  // loaded machine: twice the quiet gap measured just before.
+  assert.ok(gapMs < Math.max(400, 2 * quietGapMs), `the live client's telemetry stalled ${gapMs.toFixed(0)} ms (quiet: ${quietGapMs.toFixed(0)} ms)`);
   assert.ok(rssAfter - rssBefore < 60, `RSS grew ${(rssAfter - rssBefore).toFixed(0)} MB`);
 });
 
