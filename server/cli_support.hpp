@@ -8,7 +8,7 @@
 #include <ostream>
 #include <string>
 
-#include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 
 namespace graspd::server {
 

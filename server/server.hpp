@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 #include "server/context.hpp"
 
 namespace graspd::server {

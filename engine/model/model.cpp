@@ -1,4 +1,5 @@
 #include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -325,7 +326,7 @@ ObjectModel object_from_mesh(const std::string& path, double mass_kg, double sca
 namespace {
 
 ObjectModel object_from_json_value(const json& j, const std::string& base_dir, const std::string& file,
-                                   std::vector<std::string>& warnings, const LoadLimits& limits = {}) {
+                                   std::vector<std::string>& warnings, const LoadLimits& limits) {
   if (!j.is_object()) fail(file, "each object must be a JSON object");
   if (!j.contains("name") || !j["name"].is_string()) fail(file, "an object has no \"name\" string");
   const std::string name = j["name"].get<std::string>();
@@ -522,7 +523,7 @@ ObjectModel object_from_json(const std::string& json_text, const std::string& ba
     fail(origin_for_errors, std::string("malformed JSON: ") + e.what());
   }
   std::vector<std::string> warnings;
-  return object_from_json_value(j, base_dir, origin_for_errors, warnings);
+  return object_from_json_value(j, base_dir, origin_for_errors, warnings, LoadLimits{});
 }
 
 std::shared_ptr<const Model> load_model(const std::string& config_path, const LoadLimits& limits) {
@@ -612,6 +613,16 @@ std::shared_ptr<const Model> load_model_with_object(const std::string& config_pa
   else model->objects.push_back(obj);
   model->default_object = obj.name;
   return model;
+}
+
+// The bounded loaders with the default limits (model.hpp).
+std::shared_ptr<const Model> load_model(const std::string& config_path) { return load_model(config_path, LoadLimits{}); }
+std::shared_ptr<const Model> load_model_with_object(const std::string& config_path, const std::string& object_name_or_path) {
+  return load_model_with_object(config_path, object_name_or_path, LoadLimits{});
+}
+RobotModel load_urdf(const std::string& urdf_path) { return load_urdf(urdf_path, LoadLimits{}); }
+ObjectModel object_from_mesh(const std::string& path, double mass_kg, double scale, std::vector<std::string>& warnings) {
+  return object_from_mesh(path, mass_kg, scale, warnings, LoadLimits{});
 }
 
 std::string asset_dir() {

@@ -3,8 +3,6 @@
 // every session (`std::shared_ptr<const Model>`).
 #pragma once
 
-#include <cstdint>
-
 #include <memory>
 #include <optional>
 #include <string>
@@ -138,30 +136,17 @@ struct Model {
   int finger_dof_count() const { return static_cast<int>(hand.finger_dofs.size()); }
 };
 
-/// Bounds on what the loaders read: a file larger than this, a device such as /dev/zero or a
-/// URDF with more links is refused with a message naming the file and the limit.
-struct LoadLimits {
-  std::uint64_t max_file_bytes = 64ull << 20;  ///< any one file (config, hand, objects, URDF, mesh, driver config)
-  std::size_t max_links = 1000;                ///< links of a URDF (a 200,000-link chain is refused before parsing)
-};
-
-/// The text of `path`, read at most `max_bytes` bytes (more is an error naming the file and the
-/// limit, found after reading max_bytes + 1, so /dev/zero answers at once).
-std::string read_text_file(const std::string& path, std::uint64_t max_bytes);
-
 /// Loads a graspd hand/scene configuration (JSON) and the URDF, objects and meshes it names.
 /// Every error is a std::runtime_error whose message names the file and the problem.
-std::shared_ptr<const Model> load_model(const std::string& config_path, const LoadLimits& limits = {});
+std::shared_ptr<const Model> load_model(const std::string& config_path);
 
 /// Like load_model, then adds (or replaces) an object from a mesh file path or picks a built-in
 /// object by name; see `object_from_spec`.
 std::shared_ptr<const Model> load_model_with_object(const std::string& config_path,
-                                                    const std::string& object_name_or_path,
-                                                    const LoadLimits& limits = {});
+                                                    const std::string& object_name_or_path);
 
-/// Parses a URDF file into a RobotModel (urdfdom). Throws naming the file and the problem: a
-/// link reached by two joints (a loop), more than limits.max_links links, a file too large.
-RobotModel load_urdf(const std::string& urdf_path, const LoadLimits& limits = {});
+/// Parses a URDF file into a RobotModel (urdfdom). Throws naming the file and the problem.
+RobotModel load_urdf(const std::string& urdf_path);
 
 /// Builds an object from a JSON description ({"name", "shape": {...} | "mesh": path, "mass_kg"}).
 /// Relative mesh paths resolve against `base_dir`.
@@ -171,7 +156,7 @@ ObjectModel object_from_json(const std::string& json_text, const std::string& ba
 /// An object from a mesh file (mass default 0.15 kg); a non-convex mesh is replaced by its hull
 /// and a warning is appended to `warnings`.
 ObjectModel object_from_mesh(const std::string& path, double mass_kg, double scale,
-                             std::vector<std::string>& warnings, const LoadLimits& limits = {});
+                             std::vector<std::string>& warnings);
 
 /// The directory holding the project's assets (GRASPD_ASSETS env var, else the build's default).
 std::string asset_dir();

@@ -3,7 +3,7 @@
 #include <console_bridge/console.h>
 #include <fstream>
 
-#include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 
 namespace {

@@ -2,7 +2,7 @@
 // PLY, glTF, GLB, OFF), the rest is the file. An object or a std::exception, never a crash.
 #include <cmath>
 
-#include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 
 GRASPD_FUZZ_TARGET(mesh) {

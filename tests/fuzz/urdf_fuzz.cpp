@@ -2,7 +2,7 @@
 // std::exception naming the file, never a crash, a hang or unbounded memory.
 #include <console_bridge/console.h>
 
-#include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 
 GRASPD_FUZZ_TARGET(urdf) {

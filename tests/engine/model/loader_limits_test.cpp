@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "engine/model/model.hpp"
+#include "engine/model/loader.hpp"
 #include "support/test_support.hpp"
 
 namespace graspd::engine {
