@@ -187,6 +187,7 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "diagnostics on stderr at this level and above: trace, debug, info, warn, error, off")
       ->capture_default_str()->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  app.fallthrough();  // --log-level also after the subcommand: graspd serve --log-level debug
 
   RunOptions o;
   auto* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
@@ -238,6 +239,10 @@ int main(int argc, char** argv) {
                         "seconds of 1 kHz telemetry kept per session (at most 600: about 0.5 GB per session)")
       ->capture_default_str()->check(graspd::server::finite_range(1, 600));
   serve_cmd->add_flag("--realtime", serve_o.config.manager.realtime, "try SCHED_FIFO and mlockall for the loops");
+  serve_cmd->add_flag_function(
+      "--no-measured-admission", [&serve_o](std::int64_t) { serve_o.config.manager.measured_admission = false; },
+      "admit sessions up to --max-sessions (and --capacity) whatever the loops' measured load and missed ticks "
+      "(soaks and tests on a shared machine)");
   serve_cmd->add_flag_function(
       "--realtime-io", [&serve_o](std::int64_t) { serve_o.config.io_realtime_priority = 10; },
       "also run the io threads (publisher, sockets) SCHED_FIFO, at priority 10 below the loops' 80");

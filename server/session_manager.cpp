@@ -294,7 +294,7 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
       }
     }
     const double new_load = (load + cost * options_.loop_rate_hz) / cores;
-    if (!sessions_.empty() && new_load > options_.max_cpu_load) {
+    if (options_.measured_admission && !sessions_.empty() && new_load > options_.max_cpu_load) {
       char buf[256];
       std::snprintf(buf, sizeof buf,
                     "the machine cannot run another session in real time: the loops would take %.0f%% of %g cores "
@@ -302,7 +302,7 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
                     new_load * 100, cores, options_.max_cpu_load * 100);
       throw AdmissionError(buf);
     }
-    if (worst_miss > 0.02) {
+    if (options_.measured_admission && worst_miss > 0.02) {
       char buf[256];
       std::snprintf(buf, sizeof buf,
                     "the machine cannot run another session in real time: session %s already misses %.1f%% of its "

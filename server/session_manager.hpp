@@ -29,6 +29,7 @@ struct ManagerOptions {
   double idle_expiry_s = 600.0;
   std::size_t event_log_size = 10000;
   bool realtime = false;
+  bool measured_admission = true;  ///< false (serve --no-measured-admission): only --max-sessions and --capacity limit
   double max_cpu_load = 0.75;  ///< refuse a session when the loops' estimated share of all cores would exceed this
   /// Step cost (s) of a new session until it has measured its own: measured at startup
   /// (configure_admission), physical and kinematic sessions apart. 0: take the live sessions' largest.

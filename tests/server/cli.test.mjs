@@ -39,6 +39,7 @@ refused(['run', '--object', '/dev/zero'], /not a regular file/);
 refused(['run', '--driver', 'udp', '--driver-config', '/dev/zero'], /\/dev\/zero: larger than the limit of 1 MiB/);
 refused(['run', '--max-file-bytes', '100'], /--max-file-bytes/);
 refused(['--log-level', 'loud', 'scenarios'], /--log-level/);
+refused(['serve', '--port', '0', '--log-level', 'loud'], /--log-level/);
 
 test('a hand file /dev/zero and a URDF with a loop are refused at once with the file named', () => {
   const dir = mkdtempSync(path.join(os.tmpdir(), 'graspd-cli-'));

@@ -28,8 +28,11 @@ function rssMb(pid) {
 }
 
 async function start() {
-  const child = spawn(bin, ['serve', '--host', '127.0.0.1', '--port', '0', '--max-sessions', String(sessionsWanted),
-    '--recording-window', String(windowS), '--idle-expiry', String(durationS + 600), '--log-level', 'warn'],
+  const child = spawn(bin, ['--log-level', 'warn', 'serve', '--host', '127.0.0.1', '--port', '0', '--max-sessions', String(sessionsWanted),
+    '--recording-window', String(windowS), '--idle-expiry', String(durationS + 600),
+    // On a shared machine the first loops miss ticks before the eighth session is created; the
+    // soak is about memory and clients, and reports the missed ticks instead.
+    ...(process.env.SOAK_MEASURED_ADMISSION ? [] : ['--no-measured-admission'])],
   { stdio: ['ignore', 'pipe', 'pipe'] });
   let out = '';
   child.stderr.on('data', (d) => process.stderr.write(d));
@@ -92,14 +95,15 @@ class SoakClient {
 async function main() {
   const server = await start();
   log(`graspd serve at ${server.url}, pid ${server.child.pid}; ${durationS} s, warm-up ${warmupS} s`);
-  const ids = [];
-  for (let i = 0; i < sessionsWanted; ++i) {
+  // All at once: admission control also refuses a session while a running one misses ticks,
+  // which on a shared machine the first ones may do before the last is created.
+  const ids = await Promise.all(Array.from({ length: sessionsWanted }, async (_, i) => {
     const r = await fetch(`${server.api}/sessions`, { method: 'POST', headers: { 'content-type': 'application/json' },
       body: JSON.stringify({ scenario: 'lift', physics: 'ode' }) });
     const j = await r.json();
     if (r.status !== 201) throw new Error(`session ${i}: ${r.status} ${JSON.stringify(j)}`);
-    ids.push(j.id);
-  }
+    return j.id;
+  }));
   const clients = [];
   for (let i = 0; i < clientsWanted; ++i) {
     const c = new SoakClient(server, ids[i % ids.length], i, i < ids.length);
