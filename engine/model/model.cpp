@@ -171,6 +171,15 @@ int Model::object_index(const std::string& n) const {
 }
 
 std::string read_text_file(const std::string& path, std::uint64_t max_bytes) {
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (!ec && (fs::is_character_file(status) || fs::is_block_file(status)))
+    fail(path, "is a device, not a file");
+  if (!ec && fs::is_regular_file(status)) {
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size > max_bytes) fail(path, "larger than the limit of " + limit_text(max_bytes) + " (--max-file-bytes)");
+  }
+  // Pipes (--config <(...)) have no size: read at most the limit and one byte more.
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open file");
   std::string text;

@@ -33,10 +33,10 @@ refused(['serve', '--port', '0', '--max-sessions', '99999999999999999999'], /--m
 for (const w of ['-5', '1e12', 'nan', 'inf']) refused(['serve', '--port', '0', '--recording-window', w], /--recording-window/);
 refused(['serve', '--port', '0', '--idle-expiry', 'nan'], /--idle-expiry/);
 refused(['run', '--duration', 'nan'], /--duration/);
-refused(['run', '--config', '/dev/zero'], /\/dev\/zero: larger than the limit of 64 MiB/);
-refused(['serve', '--port', '0', '--config', '/dev/zero'], /\/dev\/zero: larger than the limit/);
+refused(['run', '--config', '/dev/zero'], /\/dev\/zero: is a device, not a file/);
+refused(['serve', '--port', '0', '--config', '/dev/zero'], /\/dev\/zero: is a device/);
 refused(['run', '--object', '/dev/zero'], /not a regular file/);
-refused(['run', '--driver', 'udp', '--driver-config', '/dev/zero'], /\/dev\/zero: larger than the limit of 1 MiB/);
+refused(['run', '--driver', 'udp', '--driver-config', '/dev/zero'], /\/dev\/zero: is a device/);
 refused(['run', '--max-file-bytes', '100'], /--max-file-bytes/);
 refused(['--log-level', 'loud', 'scenarios'], /--log-level/);
 refused(['serve', '--port', '0', '--log-level', 'loud'], /--log-level/);
@@ -46,7 +46,7 @@ test('a hand file /dev/zero and a URDF with a loop are refused at once with the 
   writeFileSync(path.join(dir, 'zero_scene.json'), JSON.stringify({ hand: '/dev/zero', objects: path.join(sourceDir, 'assets/objects/objects.json') }));
   let r = graspd(['run', '--config', path.join(dir, 'zero_scene.json')]);
   assert.equal(r.status, 1, r.all);
-  assert.match(r.stderr, /\/dev\/zero: larger than the limit/);
+  assert.match(r.stderr, /\/dev\/zero: is a device/);
   const joint = (n, t, p, c) => `<joint name="${n}" type="${t}"><parent link="${p}"/><child link="${c}"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>`;
   writeFileSync(path.join(dir, 'loop.urdf'), `<robot name="loop"><link name="base"/><link name="arm"/><link name="palm"/>${joint('j1', 'revolute', 'base', 'arm')}${joint('j2', 'revolute', 'arm', 'palm')}${joint('back', 'fixed', 'palm', 'arm')}</robot>`);
   writeFileSync(path.join(dir, 'hand.json'), JSON.stringify({ urdf: 'loop.urdf', palm_link: 'palm', fingers: [], pads: [] }));

@@ -105,9 +105,21 @@ async function main() {
     return j.id;
   }));
   const clients = [];
+  const connectRetries = [];
   for (let i = 0; i < clientsWanted; ++i) {
     const c = new SoakClient(server, ids[i % ids.length], i, i < ids.length);
-    await c.connect();
+    // A refused first connection is retried (and counted); one lost later fails the soak.
+    for (let attempt = 1; ; ++attempt) {
+      try {
+        await c.connect();
+        break;
+      } catch (e) {
+        connectRetries.push(`client ${i}: ${e.message}`);
+        if (attempt >= 3) throw e;
+        await sleep(500);
+      }
+    }
+    c.lost = null;
     clients.push(c);
   }
   const reconnecting = clients.slice(clients.length - 4);
@@ -185,14 +197,14 @@ async function main() {
     telemetry_hz: { min: Math.min(...after.map((s) => s.rate_min_hz)), mean: after.reduce((a, s) => a + s.rate_mean_hz, 0) / Math.max(after.length, 1) },
     missed_ticks: samples.at(-1)?.missed_ticks, ticks: samples.at(-1)?.ticks,
     exports: { done: done.length, refused_503: ok503, mb_max: Math.max(0, ...done.map((e) => e.mb)), s_max: Math.max(0, ...done.map((e) => e.s)) },
-    reconnects: reconnecting.reduce((a, c) => a + c.connects - 1, 0),
+    reconnects: reconnecting.reduce((a, c) => a + c.connects - 1, 0), connect_retries: connectRetries,
     failures, samples,
   };
   if (process.env.SOAK_JSON) writeFileSync(process.env.SOAK_JSON, JSON.stringify(figures, null, 2));
   log(`RSS ${figures.rss_mb.first?.toFixed(1)} -> ${figures.rss_mb.after_warmup?.toFixed(1)} (after warm-up) -> ${figures.rss_mb.last?.toFixed(1)} MB, ` +
       `growth after warm-up ${(growth * 100).toFixed(2)}%; telemetry min ${figures.telemetry_hz.min.toFixed(1)} Hz; ` +
       `missed ticks ${figures.missed_ticks} of ${figures.ticks}; ${done.length} exports (${ok503} answered 503), largest ${figures.exports.mb_max.toFixed(1)} MB in ${figures.exports.s_max.toFixed(2)} s; ` +
-      `${figures.reconnects} reconnects`);
+      `${figures.reconnects} reconnects; ${connectRetries.length} first connections retried ${connectRetries.join('; ')}`);
   server.child.kill('SIGTERM');
   await new Promise((r) => server.child.once('exit', r));
   if (failures.length) {
