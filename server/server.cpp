@@ -97,8 +97,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_.emplace();
     parser_->body_limit(ctx_.config.max_body_bytes);
     parser_->header_limit(kMaxHeaderBytes);
+    // The first request's header within the header timeout (idle sockets do not hold slots);
+    // a kept-alive connection waits for its next request as long as before (30 s), so that a
+    // client reusing it (fetch pools connections for about 4 s) does not race the close.
+    const double wait_s = requests_ == 0 ? ctx_.config.header_timeout_s : 30.0;
+    ++requests_;
     stream_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(ctx_.config.header_timeout_s)));
+        std::chrono::duration<double>(wait_s)));
     http::async_read_header(stream_, buffer_, *parser_,
                             beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
   }
@@ -319,6 +324,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<http::request_parser<http::string_body>> parser_;
   std::string remote_, method_, target_;
   std::chrono::steady_clock::time_point started_;
+  std::uint64_t requests_ = 0;  ///< requests read on this connection
   std::array<char, 4096> drain_buffer_{};
   std::unique_ptr<TelemetryExport> export_;
   std::string export_chunk_;
