@@ -21,7 +21,7 @@ struct ServerConfig {
   double command_rate_hz = 200;           ///< per connection, token bucket
   double command_burst = 200;
   std::size_t max_connections = 256;      ///< beyond: 503 with Retry-After
-  double header_timeout_s = 5;            ///< a request's header must arrive within this (idle sockets are closed)
+  double header_timeout_s = 10;            ///< a request's header must arrive within this (idle sockets are closed)
   std::size_t max_reliable_queue = 1024;  ///< events and replies per client before a disconnect
   double publish_rate_hz = 240;           ///< the publisher's tick; client rates are up to 120 Hz
   double max_client_rate_hz = 120;

@@ -128,6 +128,10 @@ async function main() {
   const samples = [];
   const exports = [];
   let failures = [];
+  let stopping = false;
+  server.child.on('exit', (code, signal) => {
+    if (!stopping) failures.push(`graspd serve exited during the soak: code ${code}, signal ${signal}`);
+  });
   let exportIndex = 0;
   const exportTimer = setInterval(async () => {
     const id = ids[exportIndex % ids.length];
@@ -141,11 +145,11 @@ async function main() {
       if (r.status !== 200) failures.push(`export ${format} ${id}: ${r.status}`);
       exports.push({ format, status: r.status, mb: body.byteLength / 1e6, s: (Date.now() - started) / 1000 });
     } catch (e) {
-      failures.push(`export ${format} ${id}: ${e.message}`);
+      failures.push(`export ${format} ${id}: ${e.message} ${e.cause?.code ?? e.cause?.message ?? ''}`);
     }
   }, 4000);
   const reconnectTimer = setInterval(() => {
-    for (const c of reconnecting) c.reconnect().catch((e) => failures.push(`reconnect ${c.index}: ${e.message}`));
+    for (const c of reconnecting) c.reconnect().catch((e) => { if (!stopping) failures.push(`reconnect ${c.index}: ${e.message}`); });
   }, 15000);
 
   let lastFrames = clients.map((c) => c.frames);
@@ -176,6 +180,7 @@ async function main() {
   }
   clearInterval(exportTimer);
   clearInterval(reconnectTimer);
+  stopping = true;  // what fails from here on is the soak's own shutdown
   for (const c of clients) { c.expectedClose = true; c.ws.close(); }
 
   const after = samples.filter((s) => s.t_s > warmupS);
@@ -205,8 +210,10 @@ async function main() {
       `growth after warm-up ${(growth * 100).toFixed(2)}%; telemetry min ${figures.telemetry_hz.min.toFixed(1)} Hz; ` +
       `missed ticks ${figures.missed_ticks} of ${figures.ticks}; ${done.length} exports (${ok503} answered 503), largest ${figures.exports.mb_max.toFixed(1)} MB in ${figures.exports.s_max.toFixed(2)} s; ` +
       `${figures.reconnects} reconnects; ${connectRetries.length} first connections retried ${connectRetries.join('; ')}`);
-  server.child.kill('SIGTERM');
-  await new Promise((r) => server.child.once('exit', r));
+  if (server.child.exitCode === null && server.child.signalCode === null) {
+    server.child.kill('SIGTERM');
+    await new Promise((r) => server.child.once('exit', r));
+  }
   if (failures.length) {
     console.error(`soak: FAILED:\n  ${failures.join('\n  ')}`);
     process.exit(1);
