@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -208,6 +209,13 @@ void check_urdf_shape(const std::string& xml, const std::string& urdf_path, cons
   if (links > limits.max_links)
     fail(urdf_path, "the URDF has " + std::to_string(links) + " links, more than the limit of " +
                         std::to_string(limits.max_links));
+  // A link that is the child of two joints, before urdfdom builds its tree: with such a loop its
+  // links hold each other through shared pointers and are never freed (found by fuzz_urdf).
+  static const std::regex child_re(R"(<child\s+link\s*=\s*["']([^"']*)["'])");
+  std::set<std::string> children;
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), child_re); it != std::sregex_iterator(); ++it)
+    if (!children.insert((*it)[1].str()).second)
+      fail(urdf_path, "link '" + (*it)[1].str() + "' is the child of two joints: a URDF must be a tree, without loops");
 }
 
 void check_urdf_tree(const urdf::ModelInterface& m, const std::string& urdf_path) {

@@ -105,6 +105,9 @@ TEST(LoaderLimits, UrdfWithALoopIsRefusedNamingTheLink) {
                           joint("back", "fixed", "palm", "arm") + "</robot>";
   const auto path = dir.write("loop.urdf", xml);
   expect_quick_error([&] { load_urdf(path.string()); }, "link 'arm' is the child of two joints");
+  // Found by fuzz_urdf: refused before urdfdom builds the tree, whose loop of shared pointers leaked.
+  const auto leak = test::source_path("tests/fuzz/urdf/loop.urdf");
+  expect_quick_error([&] { load_urdf(leak); }, "is the child of two joints");
   const std::string self = "<robot name=\"self\"><link name=\"base\"/><link name=\"a\"/>" + joint("j1", "revolute", "base", "a") +
                            joint("j2", "fixed", "a", "a") + "</robot>";
   const auto self_path = dir.write("self.urdf", self);
