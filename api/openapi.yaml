@@ -107,7 +107,12 @@ paths:
       - {name: to, in: query, description: last time (s), schema: {type: number}}
     get:
       operationId: exportTelemetry
-      description: The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`.
+      description: >-
+        The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`,
+        streamed in chunks (Transfer-Encoding: chunked) a block of rows at a time: the rows of the window when
+        the request arrived. At most 2 exports run at once (503 with Retry-After beyond). No token is needed:
+        the rows are the telemetry any watcher of the session's WebSocket gets without one, and the cap bounds
+        what exports cost.
       responses:
         '200':
           description: The rows.
@@ -116,6 +121,7 @@ paths:
             application/json: {schema: {$ref: '#/components/schemas/TelemetryExport'}}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '503': {description: 'Two exports are running (code busy); retry after Retry-After seconds.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
@@ -149,7 +155,7 @@ components:
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
                      forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
-                     refused, conflict]
+                     refused, conflict, bad_http, uri_too_long, headers_too_large, http_version_not_supported]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}

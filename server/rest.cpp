@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "engine/scenario/scenario.hpp"
+#include "server/safe_text.hpp"
 #include "server/ws.hpp"
 
 namespace graspd::server {
@@ -36,7 +37,7 @@ StringResponse json_text_response(const StringRequest& req, unsigned status, std
 }
 
 StringResponse json_response(const StringRequest& req, unsigned status, const json& body) {
-  return json_text_response(req, status, body.dump());
+  return json_text_response(req, status, dump_json(body));
 }
 
 /// The query of a request target ("a=1&b=2"): its key=value pairs, undecoded (the API's values
@@ -142,7 +143,7 @@ StringResponse mesh_file_response(const StringRequest& req, const std::string& f
 StringResponse get_health(Call& c) {
   auto& mgr = c.ctx.sessions;
   return c.ok(200, {{"status", "ok"},
-                    {"version", "0.1.0"},
+                    {"version", GRASPD_VERSION},
                     {"sessions", mgr.list().size()},
                     {"max_sessions", c.ctx.config.manager.max_sessions},
                     {"connections", c.ctx.connections.load()},
@@ -234,7 +235,7 @@ StringResponse with_session(Call& c, F f) {
   const std::string_view id = c.captures.at(0);
   const bool well_formed = id.size() >= 2 && id.size() <= 13 && id[0] == 's' &&
                            std::all_of(id.begin() + 1, id.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
-  if (!well_formed) return c.error(400, "bad_id", "'" + std::string(id.substr(0, 40)) + "' is not a session id (s<number>)");
+  if (!well_formed) return c.error(400, "bad_id", "'" + printable(id, 40) + "' is not a session id (s<number>)");
   auto s = c.ctx.sessions.find(std::string(id));
   if (!s) return c.error(404, "unknown_session", "session '" + std::string(id) + "' does not exist");
   s->touch();
@@ -355,7 +356,7 @@ constexpr std::array kRoutes = {
 std::optional<StringResponse> check_mutation(ServerContext& ctx, const StringRequest& req) {
   const auto origin = req.find(http::field::origin);
   if (origin != req.end() && !ctx.origin_allowed(std::string(origin->value())))
-    return error_response(req, 403, "forbidden_origin", "Origin '" + std::string(origin->value()) + "' is not allowed");
+    return error_response(req, 403, "forbidden_origin", "Origin '" + printable(origin->value(), 100) + "' is not allowed");
   const auto [token, present] = bearer_token(req);
   const int ok = ctx.check_token(token, present);
   if (ok < 0) return error_response(req, 401, "unauthorized", "the token is wrong");
@@ -391,7 +392,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
 
   static constexpr std::string_view kPrefix = "/api/v1";
   if (path.substr(0, kPrefix.size()) != kPrefix || (path.size() > kPrefix.size() && path[kPrefix.size()] != '/'))
-    return error_response(req, 404, "not_found", "unknown API path " + std::string(path) + " (the API is under /api/v1)");
+    return error_response(req, 404, "not_found", "unknown API path " + printable(path) + " (the API is under /api/v1)");
   const auto parts = segments(path.substr(kPrefix.size()));
   std::string allowed;
   for (const Route& r : kRoutes) {
@@ -404,7 +405,7 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     allowed += (allowed.empty() ? "" : " or ") + std::string(http::to_string(r.method));
   }
   if (!allowed.empty()) return error_response(req, 405, "method_not_allowed", "use " + allowed);
-  return error_response(req, 404, "not_found", "unknown API path " + std::string(path));
+  return error_response(req, 404, "not_found", "unknown API path " + printable(path));
 }
 
 }  // namespace graspd::server

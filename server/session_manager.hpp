@@ -30,6 +30,7 @@ struct ManagerOptions {
   double idle_expiry_s = 600.0;
   std::size_t event_log_size = 10000;
   bool realtime = false;
+  bool measured_admission = true;  ///< false (serve --no-measured-admission): only --max-sessions and --capacity limit
   double max_cpu_load = 0.75;  ///< refuse a session when the loops' estimated share of all cores would exceed this
   /// Step cost (s) of a new session until it has measured its own: measured at startup
   /// (configure_admission), physical and kinematic sessions apart. 0: take the live sessions' largest.
@@ -94,6 +95,12 @@ class ServerSession {
   /// The recording window as CSV or JSON, rows with t in [from, to].
   std::string export_csv(double from_s, double to_s);
   nlohmann::json export_json(double from_s, double to_s);
+  /// For streamed exports: [oldest, end) absolute row numbers of the window now (rows ever
+  /// written count from 0), its columns, and up to `max_rows` rows from `next_row` on copied into
+  /// `out` (row-major; rows overwritten since are skipped), advancing `next_row`. Returns the rows copied.
+  std::pair<std::uint64_t, std::uint64_t> recording_span();
+  const std::vector<std::string>& recording_columns() const { return window_.columns(); }
+  std::size_t copy_recording_rows(std::uint64_t& next_row, std::uint64_t max_rows, std::vector<double>& out);
   /// The last `seconds` of the recording, every `every`-th row (for hello).
   nlohmann::json history(double seconds, std::size_t every);
   nlohmann::json recent_events(std::size_t n);
