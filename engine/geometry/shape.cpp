@@ -966,15 +966,25 @@ LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
     }
   }
   const double tolerance = 1e-6 * bounding_radius_m(out.hull);
+  const auto on_hull_surface = [&](const Vec3& x_m, double tolerance_m) {
+    double max_plane = -kInf;
+    for (std::size_t k = 0; k < out.hull.plane_normals.size(); ++k)
+      max_plane = std::max(max_plane, out.hull.plane_normals[k].dot(x_m) - out.hull.plane_offsets_m[k]);
+    return max_plane >= -tolerance_m;
+  };
   bool on_surface = true;
   for (std::size_t i = 0; i < vertices.size() && on_surface; ++i) {
     if (used[i] == 0 || on_hull_vertex[i] != 0) continue;
-    double max_plane = -kInf;
-    for (std::size_t k = 0; k < out.hull.plane_normals.size(); ++k) {
-      max_plane = std::max(max_plane, out.hull.plane_normals[k].dot(vertices[i]) -
-                                          out.hull.plane_offsets_m[k]);
-    }
-    on_surface = max_plane >= -tolerance;
+    on_surface = on_hull_surface(vertices[i], tolerance);
+  }
+  // ... and so does every triangle (its centroid, to 0.1% of the size: a non-planar quad of a
+  // tessellated curved surface may bend in by less): an inner wall whose corners all lie on hull
+  // faces (an L's inner corner lies on its top and bottom faces) is caught here, open or closed.
+  const double face_tolerance = 1e-3 * bounding_radius_m(out.hull);
+  for (std::size_t t = 0; t < triangles.size() && on_surface; ++t) {
+    const Eigen::Vector3i& tri = triangles[t];
+    on_surface = on_hull_surface((vertices[static_cast<std::size_t>(tri[0])] + vertices[static_cast<std::size_t>(tri[1])] +
+                                  vertices[static_cast<std::size_t>(tri[2])]) / 3.0, face_tolerance);
   }
   // ... and, when the mesh is closed, it fills the hull.
   out.was_closed = is_closed_oriented(triangles, weld);

@@ -4,7 +4,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawnSync } from 'node:child_process';
-import { mkdtempSync, writeFileSync } from 'node:fs';
+import fs, { mkdtempSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { graspdBin, sourceDir } from './helpers.mjs';
@@ -78,9 +78,23 @@ test('run prints figures rounded to the tick, never "null", and the warning of t
   assert.ok(line, r.stdout);
   assert.match(line, /initial convergence (\d+\.\d{3} s|never)/);
   assert.doesNotMatch(r.stdout, /null|\d\.\d{5,}/);
-  assert.doesNotMatch(r.stderr, /mug.*not convex/, 'the mug is not used by this run');
+  assert.doesNotMatch(r.stderr, /not convex/, 'no object of this run is grasped as its hull');
+  // The mug is decomposed into convex parts: no warning, even when it is the run's object.
   const mug = graspd(['run', '--object', 'mug', '--physics', 'none', '--duration', '0.2'], 60000);
   assert.equal(mug.status, 0, mug.all);
-  assert.equal((mug.stderr.match(/not convex/g) ?? []).length, 1, mug.stderr);
-  assert.match(mug.stderr, /\[warning\]/);
+  assert.doesNotMatch(mug.stderr, /not convex/, mug.stderr);
+  // An open non-convex mesh (an L-shaped prism without one side) has no inside to decompose: it is
+  // grasped as its hull, and that is said once, as a warning.
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'graspd-open-'));
+  const obj = path.join(dir, 'open_l.obj');
+  const v = [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]];
+  const lines = [...v.map(([x, y]) => `v ${x * 0.03} ${y * 0.03} 0`), ...v.map(([x, y]) => `v ${x * 0.03} ${y * 0.03} 0.03`)];
+  const faces = ['1 3 2', '7 8 9', '1 4 3', '7 9 10', '1 5 4', '7 10 11', '1 6 5', '7 11 12', '1 2 8', '1 8 7', '2 3 9',
+    '2 9 8', '3 4 10', '3 10 9', '4 5 11', '4 11 10', '5 6 12', '5 12 11'];  // the side x = 0 is left open
+  fs.writeFileSync(obj, [...lines, ...faces.map((f) => `f ${f}`)].join('\n') + '\n');
+  const open = graspd(['run', '--object', obj, '--physics', 'none', '--duration', '0.2'], 60000);
+  fs.rmSync(dir, { recursive: true, force: true });
+  assert.equal(open.status, 0, open.all);
+  assert.equal((open.stderr.match(/not convex/g) ?? []).length, 1, open.stderr);
+  assert.match(open.stderr, /\[warning\].*not closed/);
 });

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -755,6 +758,25 @@ TEST(LoadMesh, NonConvexLShapeIsFlagged) {
   EXPECT_NEAR(volume_m3(m.hull), 3.5e-3, 1e-15);
   EXPECT_NEAR(m.hull_volume_ratio, 3.0 / 3.5, 1e-12);
   EXPECT_EQ(m.render_triangles.size(), 20u);
+}
+
+TEST(LoadMesh, OpenNonConvexMeshIsFlaggedAndNotDecomposed) {
+  // The L-shaped prism without its side x = 0: no inside, so no decomposition, and why is said.
+  const std::string path = (std::filesystem::temp_directory_path() / "graspd_open_l.obj").string();
+  {
+    std::ofstream f(path);
+    const int xy[6][2] = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
+    for (int z = 0; z < 2; ++z)
+      for (const auto& p : xy) f << "v " << p[0] << " " << p[1] << " " << z << "\n";
+    f << "f 1 3 2\nf 7 8 9\nf 1 4 3\nf 7 9 10\nf 1 5 4\nf 7 10 11\nf 1 6 5\nf 7 11 12\nf 1 2 8\nf 1 8 7\n"
+         "f 2 3 9\nf 2 9 8\nf 3 4 10\nf 3 10 9\nf 4 5 11\nf 4 11 10\nf 5 6 12\nf 5 12 11\n";
+  }
+  const LoadedMesh m = load_mesh(path, 0.03, /*decompose=*/true);
+  std::filesystem::remove(path);
+  EXPECT_FALSE(m.was_convex);
+  EXPECT_FALSE(m.was_closed);
+  EXPECT_TRUE(m.parts.parts.empty());
+  EXPECT_NE(m.decomposition_error.find("not closed"), std::string::npos) << m.decomposition_error;
 }
 
 TEST(LoadMesh, ErrorsNameThePath) {

@@ -71,6 +71,16 @@ TEST(Model, NonConvexMeshLoadsAsItsConvexPartsWithoutAHullWarning) {
   for (const std::string& w : m->warnings) EXPECT_EQ(w.find("uses its convex hull"), std::string::npos) << w;
 }
 
+TEST(Model, ConvexMeshesStayTheirHull) {
+  // The bottle and the rock are convex meshes: one hull each, no decomposition.
+  auto m = load_model(test::default_config());
+  for (const char* name : {"bottle", "rock"}) {
+    const int i = m->object_index(name);
+    ASSERT_GE(i, 0) << name;
+    EXPECT_NE(std::get_if<ConvexHull>(&m->objects[static_cast<std::size_t>(i)].shape), nullptr) << name;
+  }
+}
+
 TEST(Model, OtherHandsLoad) {
   for (const char* config : {"config/two_finger.json", "config/four_finger.json"}) {
     auto m = load_model(test::data_path(config));
