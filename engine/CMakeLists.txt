@@ -18,7 +18,8 @@ graspd_engine_part(model DEPS graspd_geometry nlohmann_json::nlohmann_json PRIVA
 target_compile_definitions(graspd_model PRIVATE GRASPD_DEFAULT_ASSET_DIR="${GRASPD_ASSET_DIR}")
 graspd_engine_part(kinematics DEPS graspd_model)
 graspd_engine_part(world DEPS graspd_kinematics PRIVATE_LIBS PkgConfig::ODE)
-graspd_engine_part(grasp DEPS graspd_kinematics)
+graspd_engine_part(grasp DEPS graspd_kinematics PRIVATE_LIBS ${QHULL_R})
+target_include_directories(graspd_grasp PRIVATE ${QHULL_INCLUDE})
 graspd_engine_part(control DEPS graspd_kinematics)
 graspd_engine_part(sensors DEPS graspd_grasp)
 # Drivers: the interface, the simulation driver and the plugin loader (Boost.DLL, header-only

@@ -1,11 +1,12 @@
-// The evaluation functions of grasp quality (grasp-math.md section 4) and of contact distance,
-// Eqn (19), plus the barrier terms that join eps_grasp.
+// The evaluation functions of grasp quality (docs/grasp-math.md sections 4-5) and of contact
+// distance, Eqn (19), plus the terms graspd adds to eps_grasp (each behind its own weight).
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
 #include "engine/grasp/contact.hpp"
+#include "engine/grasp/quality.hpp"
 
 namespace graspd::engine {
 
@@ -21,20 +22,39 @@ struct Evaluation {
   double self_collision_barrier = 0;
   double pad_alignment = 0;
   double grip_balance = 0;  ///< |sum of n_k across the palm normal|^2 / m_c^2, weighted
+  double equilibrium = 0;   ///< eval.weight_equilibrium * net_wrench_residual^2
+  double net_wrench_residual = 0;  ///< min ||W f|| over f >= 0, sum f = 1 (frictionless contact wrenches)
+  int wrench_rank = 0;      ///< eigenvalues of the contact map's Gram matrix inside its informative subspace
   double floor = 0;     ///< the lower bound subtracted so that eps_grasp reaches 0 at the optimum
   double grasp = 0;     ///< eps_grasp
   double contact = 0;   ///< eps_contact = l^T M_l l / (2 m_c)
+};
+
+/// d eps_grasp with respect to the contact quantities it reads (world frame), for the analytic
+/// gradient; sized by resize_evaluation.
+struct EvaluationPartials {
+  Eigen::Matrix3Xd object_normal;  ///< d/d n_k
+  Eigen::Matrix3Xd object_point;   ///< d/d o_k
+  Eigen::Matrix3Xd pad_point;      ///< d/d x_k
+  Eigen::Matrix3Xd pad_normal;     ///< d/d pad normal k
+  Eigen::MatrixXd pad_jacobian;    ///< d/d J (3 m_c x m_theta)
+  Vec3 palm_normal = Vec3::Zero();
+  Eigen::VectorXd theta;           ///< d/d theta (joint-limit barrier)
 };
 
 /// Scratch for `evaluate`, sized once (no allocation afterwards).
 struct EvaluationWorkspace {
   Eigen::MatrixXd W;       ///< 6 x m_c, dimensionless frictionless grasp map
   Eigen::MatrixXd K;       ///< m_theta x m_c, normal forces -> joint torques / L
-  Eigen::MatrixXd gram_W;  ///< the smaller Gram matrix of W
+  Mat6 gram_W = Mat6::Zero();  ///< the contact map's Gram matrix (6 x 6, friction-weighted)
   Eigen::MatrixXd gram_K;
-  Eigen::VectorXd lambda_W, lambda_K;  ///< eigenvalues of the Gram matrices, ascending
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_W;
+  Eigen::VectorXd lambda_K;    ///< eigenvalues of gram_K, ascending
+  Eigen::SelfAdjointEigenSolver<Mat6> eig_W;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_K;
+  WrenchColumns normal_wrench;     ///< frictionless contact wrenches (equilibrium)
+  SimplexWeights equilibrium_weights;
+  Eigen::MatrixXd grad_K;          ///< scratch: d eps / d K
+  EvaluationPartials partials;
 };
 
 void resize_evaluation(const Model& model, EvaluationWorkspace& ws);
@@ -43,10 +63,11 @@ void resize_evaluation(const Model& model, EvaluationWorkspace& ws);
 void grasp_maps(const ContactState& contacts, const Vec3& object_origin_world_m, double rho_m,
                 double finger_length_m, EvaluationWorkspace& ws);
 
-/// All evaluation values for the current contacts (object origin = its centre of gravity).
+/// All evaluation values for the current contacts (object origin = its centre of gravity). With
+/// `partials`, also fills ws.partials (d eps_grasp by the contact quantities).
 Evaluation evaluate(const Model& model, const Params& params, const ContactState& contacts,
                     const ObjectModel& object, const Pose& world_T_object, const Eigen::VectorXd& theta_rad,
-                    EvaluationWorkspace& ws);
+                    EvaluationWorkspace& ws, bool partials = false);
 
 /// eps_contact = l^T M_l l / (2 m_c) with M_l = weight * I.
 double contact_evaluation(const Eigen::VectorXd& distance_m, double weight);

@@ -124,6 +124,15 @@ void resize_planner(const Model& model, PlannerData& data) {
     for (int k = 0; k < model.pad_count(); ++k)
       if (moved[model.hand.pads[k].link]) data.pads_below_theta[c].push_back(k);
   }
+  data.column_subtree.assign(static_cast<size_t>(model.finger_dof_count()), 0u);
+  for (int j = 0; j < model.finger_dof_count(); ++j)
+    for (int d = 0; d < model.finger_dof_count(); ++d) {
+      const int joint_d = robot.dof_joints[model.hand.finger_dofs[d]];
+      const auto& below = data.joints_below_theta[static_cast<size_t>(j)];
+      if (std::find(below.begin(), below.end(), joint_d) != below.end()) data.column_subtree[static_cast<size_t>(j)] |= 1u << d;
+    }
+  data.surface_jacobian.setZero(3, 6 * m_c);
+  data.gradient_x.setZero(3, m_c);
   data.pending_object_twist.setZero();
   if (n > kMaxPlannerColumns) throw std::invalid_argument("planner: more hand columns than kMaxPlannerColumns");
   data.clearance_spheres = hand_clearance_spheres(model);
@@ -373,6 +382,95 @@ void grasp_gradient(const Model& model, const Params& params, const HandConfigur
   grasp_gradient_at_base(model, params, q, object, world_T_object, data);
 }
 
+
+namespace {
+
+/// d o_k / d x_k and d n_k / d x_k (world frame) of every pad, by central differences of the
+/// nearest-point query along the object's axes, into data.surface_jacobian.
+void surface_jacobians(const ObjectModel& object, const Pose& world_T_object, const ContactState& c, double h_m,
+                       PlannerData& data) {
+  const Mat3& R = world_T_object.rotation;
+  for (Eigen::Index k = 0; k < c.distance_m.size(); ++k) {
+    const Vec3 x = R.transpose() * (c.pad_point_world_m.col(k) - world_T_object.translation_m);
+    Mat3 Do, Dn;
+    for (int i = 0; i < 3; ++i) {
+      const SurfacePoint plus = nearest_surface_point(object.shape, x + h_m * Vec3::Unit(i));
+      const SurfacePoint minus = nearest_surface_point(object.shape, x - h_m * Vec3::Unit(i));
+      Do.col(i) = (plus.point_m - minus.point_m) / (2.0 * h_m);
+      Dn.col(i) = (plus.normal - minus.normal) / (2.0 * h_m);
+    }
+    data.surface_jacobian.block<3, 3>(0, 6 * k) = R * Do * R.transpose();
+    data.surface_jacobian.block<3, 3>(0, 6 * k + 3) = R * Dn * R.transpose();
+  }
+}
+
+/// The chain rule from the evaluation's partials (ws.partials at q) to d eps_grasp / dq.
+void assemble_gradient(const Model& model, const Params& params, const HandConfiguration& q, PlannerData& data) {
+  const EvaluationPartials& P = data.eval_ws.partials;
+  const ContactState& c = data.contacts;
+  const KinematicsData& kin = data.kin;
+  const auto m_theta = static_cast<int>(q.theta_rad.size());
+  const int m_c = model.pad_count();
+  // Through o_k and n_k, every change of x_k: the total derivative by x_k.
+  for (int k = 0; k < m_c; ++k)
+    data.gradient_x.col(k) = P.pad_point.col(k) + data.surface_jacobian.block<3, 3>(0, 6 * k).transpose() * P.object_point.col(k) +
+                             data.surface_jacobian.block<3, 3>(0, 6 * k + 3).transpose() * P.object_normal.col(k);
+  const RobotModel& robot = model.robot;
+  auto axis_of = [&](int col, bool& revolute) -> const Vec3& {
+    const int j = robot.dof_joints[static_cast<size_t>(model.hand.finger_dofs[static_cast<size_t>(col)])];
+    revolute = robot.joints[static_cast<size_t>(j)].type == JointType::Revolute;
+    return kin.joint_axis_world[static_cast<size_t>(j)];
+  };
+  for (int d = 0; d < m_theta; ++d) {
+    bool revolute_d = false;
+    const Vec3& a_d = axis_of(d, revolute_d);
+    double g = P.theta[d];
+    for (int k : data.pads_below_theta[static_cast<size_t>(d)]) {
+      const auto Jk = c.pad_jacobian.middleRows<3>(3 * k);
+      g += data.gradient_x.col(k).dot(Jk.col(d));
+      if (revolute_d) g += P.pad_normal.col(k).dot(a_d.cross(Vec3(c.pad_normal_world.col(k))));
+      // d J_k / d theta_d, column by column (the kinematic Hessian).
+      for (int j = 0; j < m_theta; ++j) {
+        Vec3 dJ = Vec3::Zero();
+        if (data.column_subtree[static_cast<size_t>(j)] & (1u << d)) {  // j at or above d
+          bool revolute_j = false;
+          const Vec3& a_j = axis_of(j, revolute_j);
+          if (revolute_j) dJ = a_j.cross(Vec3(Jk.col(d)));
+        } else if ((data.column_subtree[static_cast<size_t>(d)] & (1u << j)) && revolute_d) {  // d above j
+          dJ = a_d.cross(Vec3(Jk.col(j)));
+        }
+        g += P.pad_jacobian.block<3, 1>(3 * k, j).dot(dJ);
+      }
+    }
+    data.gradient[d] = g;
+  }
+  // Palm translation (q in units of length_scale): every pad moves along.
+  const Vec3 translation = data.gradient_x.rowwise().sum();
+  data.gradient.segment<3>(m_theta) = translation * params.length_scale_m;
+  // Palm rotation about the palm origin: g . (w x v) = w . (v x g) for every rotated vector v.
+  const Vec3& palm = q.world_T_palm.translation_m;
+  Vec3 rotation = c.palm_normal_world.cross(P.palm_normal);
+  for (int k = 0; k < m_c; ++k) {
+    rotation += Vec3(c.pad_point_world_m.col(k) - palm).cross(Vec3(data.gradient_x.col(k)));
+    rotation += Vec3(c.pad_normal_world.col(k)).cross(Vec3(P.pad_normal.col(k)));
+    for (int j = 0; j < m_theta; ++j)
+      rotation += Vec3(c.pad_jacobian.block<3, 1>(3 * k, j)).cross(Vec3(P.pad_jacobian.block<3, 1>(3 * k, j)));
+  }
+  data.gradient.tail<3>() = rotation;
+  data.gradient_evaluations = 1;
+}
+
+}  // namespace
+
+void grasp_gradient_analytic(const Model& model, const Params& params, const HandConfiguration& q,
+                             const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
+  hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, data.kin);
+  compute_contacts(model, data.kin, object, world_T_object, data.contacts);
+  data.evaluation = evaluate(model, params, data.contacts, object, world_T_object, q.theta_rad, data.eval_ws, true);
+  surface_jacobians(object, world_T_object, data.contacts, params.surface_jacobian_step_m, data);
+  assemble_gradient(model, params, q, data);
+}
+
 PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectModel& object,
                        const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
                        PlannerData& data) {
@@ -381,9 +479,15 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   const double L = params.length_scale_m;
   PlanStepInfo info;
 
-  // Contacts, evaluation and G at the current q (dimensionless palm translation columns).
-  data.evaluation = evaluate_configuration(model, params, q, object, world_T_object, data.kin, data.contacts,
-                                           data.eval_ws);
+  // Contacts, evaluation (and the analytic gradient) and G at the current q (dimensionless palm
+  // translation columns).
+  const bool null_space = params.gamma_g > 0.0 && data.null_space;
+  const bool analytic = null_space && params.analytic_gradient > 0.5;
+  if (analytic)
+    grasp_gradient_analytic(model, params, q, object, world_T_object, data);
+  else
+    data.evaluation = evaluate_configuration(model, params, q, object, world_T_object, data.kin, data.contacts,
+                                             data.eval_ws);
   grasp_matrix_G(data.contacts, q.world_T_palm.translation_m, data.G);
   data.G.middleCols<3>(m_theta) *= L;
 
@@ -399,13 +503,15 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   data.contact_step *= -params.gamma_c_per_s;
 
   // Null-space term: -gamma_g (I - G^+ G) grad.
-  if (params.gamma_g > 0.0 && data.null_space) {
-    // The probes start from the FK and contacts at q that evaluate_configuration just computed
-    // (the same function of the same inputs: copies instead of a second computation).
-    data.kin_at_q = data.kin;
-    data.probe_kin = data.kin;
-    data.base_contacts = data.contacts;
-    grasp_gradient_at_base(model, params, q, object, world_T_object, data);
+  if (null_space) {
+    if (!analytic) {
+      // The probes start from the FK and contacts at q that evaluate_configuration just computed
+      // (the same function of the same inputs: copies instead of a second computation).
+      data.kin_at_q = data.kin;
+      data.probe_kin = data.kin;
+      data.base_contacts = data.contacts;
+      grasp_gradient_at_base(model, params, q, object, world_T_object, data);
+    }
     data.tmp_mc2.noalias() = data.G * data.gradient;
     data.llt.solveInPlace(data.tmp_mc2);
     data.null_step = data.gradient;

@@ -50,6 +50,9 @@ struct PlannerData {
   ContactState base_contacts;  ///< contacts at q, the starting point of every probe
   std::vector<std::vector<int>> joints_below_theta;  ///< per theta column: the joints it moves
   std::vector<std::vector<int>> pads_below_theta;    ///< per theta column: the pads it moves
+  std::vector<std::uint32_t> column_subtree;  ///< per theta column j: bit d when column d's joint is in j's subtree
+  Eigen::MatrixXd surface_jacobian;  ///< 3 x 6 m_c: per pad d o_k / d x_k and d n_k / d x_k (world)
+  Eigen::Matrix3Xd gradient_x;       ///< scratch: d eps / d x_k in total (through o_k and n_k)
   EvaluationWorkspace eval_ws;
   Evaluation evaluation;     ///< at the current q (before the step)
   Eigen::MatrixXd G;         ///< m_c x (m_theta + 6), dimensionless columns
@@ -94,9 +97,18 @@ Evaluation evaluate_configuration(const Model& model, const Params& params, cons
                                   const ObjectModel& object, const Pose& world_T_object, KinematicsData& kin,
                                   ContactState& contacts, EvaluationWorkspace& ws);
 
-/// d eps_grasp / dq by central differences (object held still), into data.gradient.
+/// d eps_grasp / dq by central differences (object held still), into data.gradient: the
+/// reference, 2 (m_theta + 6) evaluations.
 void grasp_gradient(const Model& model, const Params& params, const HandConfiguration& q,
                     const ObjectModel& object, const Pose& world_T_object, PlannerData& data);
+
+/// d eps_grasp / dq analytically (object held still), into data.gradient: one evaluation with
+/// its partials by the contact quantities, the chain rule through the hand's kinematics (its
+/// Jacobian and the derivative of the Jacobian), and the object surface's Jacobian d(o, n)/dx at
+/// each pad (central differences of the nearest-point query, 6 per pad). Also sets
+/// data.evaluation, data.contacts and data.kin at q.
+void grasp_gradient_analytic(const Model& model, const Params& params, const HandConfiguration& q,
+                             const ObjectModel& object, const Pose& world_T_object, PlannerData& data);
 
 /// What one plan step did.
 struct PlanStepInfo {

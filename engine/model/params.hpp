@@ -41,6 +41,18 @@ struct Params {
   double weight_active_2 = 0.1;
   double eval_delta = 1e-6;
   double finger_length_scale_m = 0.04;   ///< L of K = J^T N / L
+  // graspd's departures in the evaluation (docs/grasp-math.md): 0 gives the paper's reconstruction.
+  double eval_friction = 0.5;            ///< mu of the contact map's friction cones (0: frictionless W)
+  double eval_torsion_m = 0.001;         ///< soft-finger torsion of the contact map (moment per newton)
+  double eval_rank_tolerance = 1e-9;     ///< eigenvalues below this times the largest lie outside the span
+  double weight_equilibrium = 10.0;      ///< weight of the net-wrench residual^2 in eps_grasp
+  double analytic_gradient = 1.0;        ///< 1: the analytic gradient of eps_grasp; 0: central differences
+  double surface_jacobian_step_m = 1e-6; ///< step of the nearest-point differences of the analytic gradient
+
+  // Classic quality measures (engine/grasp/quality.hpp).
+  double quality_friction = 0.5;         ///< Coulomb coefficient of the cones
+  double quality_cone_edges = 8;         ///< edges of each cone's pyramid
+  double quality_torsion_m = 0.001;      ///< soft-finger torsional friction (m); 0: hard point contacts
 
   // Virtual object model, Eqn (29).
   double approach_speed_m_s = 0.3;

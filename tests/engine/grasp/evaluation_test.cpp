@@ -52,28 +52,36 @@ struct Reference {
   double v1, v2, f1, f2, p1, p2, a1, a2;
 };
 
-/// The definitions of grasp-math.md section 4, straight from the SVD of W and K.
-Reference reference(const ContactState& c, const Pose& world_T_object, double rho, double L, double delta) {
+/// The definitions of docs/grasp-math.md section 4: the velocity and force measures from the
+/// eigenvalues of the mean outer product of the friction cones' edge wrenches (the frictionless
+/// W W^T when eval.friction = 0), inside the span of the contacts; passive and active from the SVD of K.
+Reference reference(const ContactState& c, const Pose& world_T_object, double rho, const Params& p) {
   const int m_c = static_cast<int>(c.distance_m.size());
-  Eigen::MatrixXd W(6, m_c), K(c.pad_jacobian.cols(), m_c);
-  for (int k = 0; k < m_c; ++k) {
-    const Vec3 n = c.object_normal_world.col(k);
-    W.block<3, 1>(0, k) = n;
-    W.block<3, 1>(3, k) = (c.object_point_world_m.col(k) - world_T_object.translation_m).cross(n) / rho;
-    K.col(k) = c.pad_jacobian.middleRows<3>(3 * k).transpose() * n / L;
-  }
+  const double L = p.finger_length_scale_m, delta = p.eval_delta;
+  Eigen::MatrixXd K(c.pad_jacobian.cols(), m_c);
+  for (int k = 0; k < m_c; ++k)
+    K.col(k) = c.pad_jacobian.middleRows<3>(3 * k).transpose() * c.object_normal_world.col(k) / L;
+  const FrictionModel cones{p.eval_friction, 8, p.eval_torsion_m};
+  const Eigen::Matrix<double, 6, Eigen::Dynamic> edges = friction_cone_wrenches(c, world_T_object.translation_m, rho, cones);
+  const double per_contact = static_cast<double>(edges.cols()) / m_c;
+  const Eigen::MatrixXd G = edges * edges.transpose() / per_contact;
+  const Eigen::VectorXd lw = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(G).eigenvalues();
+  std::vector<double> span;
+  for (int i = 0; i < 6; ++i)
+    if (lw[i] > p.eval_rank_tolerance * lw[5]) span.push_back(lw[i]);
   auto sv = [](const Eigen::MatrixXd& M) { return Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues(); };
-  const Eigen::VectorXd sw = sv(W), sk = sv(K);
-  const int rw = std::min<int>(6, m_c), rk = std::min<int>(static_cast<int>(K.rows()), m_c);
+  const Eigen::VectorXd sk = sv(K);
+  const int rk = std::min<int>(static_cast<int>(K.rows()), m_c);
   auto inv_trace = [&](const Eigen::MatrixXd& M, int r) {
     const Eigen::MatrixXd gram = (M.cols() <= M.rows()) ? Eigen::MatrixXd(M.transpose() * M) : Eigen::MatrixXd(M * M.transpose());
     return (gram + delta * Eigen::MatrixXd::Identity(r, r)).inverse().trace();
   };
   Reference r;
-  r.v1 = sw[0] * sw[0];
-  r.v2 = (W.transpose() * W).trace() / m_c;
-  r.f1 = 1.0 / (sw[rw - 1] * sw[rw - 1] + delta);
-  r.f2 = inv_trace(W, rw) / m_c;
+  r.v1 = lw[5];
+  r.v2 = G.trace() / m_c;
+  r.f1 = 1.0 / (span.front() + delta);
+  r.f2 = 0.0;
+  for (double l : span) r.f2 += 1.0 / (l + delta) / m_c;
   r.p1 = sk[0] * sk[0];
   r.p2 = (K.transpose() * K).trace() / m_c;
   r.a1 = sk[rk - 1] * sk[rk - 1];
@@ -81,31 +89,41 @@ Reference reference(const ContactState& c, const Pose& world_T_object, double rh
   return r;
 }
 
-void check_against_definitions(const Model& m, int trials, unsigned seed) {
+void check_against_definitions(const Model& m, int trials, unsigned seed, const Params& p) {
   std::mt19937 rng(seed);
   PlannerData data;
   resize_planner(m, data);
-  Params p = m.defaults;
   for (const ObjectModel& object : test::every_shape()) {
     for (int t = 0; t < trials; ++t) {
       const HandSetup s = random_setup(m, rng);
       const Evaluation e = evaluate_configuration(m, p, s.q, object, s.world_T_object, data.kin, data.contacts, data.eval_ws);
-      const Reference r = reference(data.contacts, s.world_T_object, object.rho_m, p.finger_length_scale_m, p.eval_delta);
+      const Reference r = reference(data.contacts, s.world_T_object, object.rho_m, p);
       const double expected[8] = {r.v1, r.v2, r.f1, r.f2, r.p1, r.p2, r.a1, r.a2};
       for (int i = 0; i < 8; ++i)
         EXPECT_NEAR(e.components[i], expected[i], 1e-9 * (1.0 + std::abs(expected[i])))
             << kEvaluationNames[i] << " " << object.name << " m_c " << m.pad_count();
       EXPECT_NEAR(e.contact, p.contact_weight * data.contacts.distance_m.squaredNorm() / (2.0 * m.pad_count()), 1e-15);
-      // eps_grasp is the weighted sum (active terms inverted) minus its floor, plus the barriers.
+      // eps_grasp is the weighted sum (active terms inverted) minus its floor, plus graspd's terms.
       const double sum = p.weight_velocity_1 * r.v1 + p.weight_velocity_2 * r.v2 + p.weight_force_1 * r.f1 +
                          p.weight_force_2 * r.f2 + p.weight_passive_1 * r.p1 + p.weight_passive_2 * r.p2 +
                          p.weight_active_1 / (r.a1 + p.eval_delta) + p.weight_active_2 / r.a2;
-      EXPECT_NEAR(e.grasp, sum - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance,
+      const double residual = net_wrench_residual(data.contacts, s.world_T_object.translation_m, object.rho_m);
+      EXPECT_NEAR(e.net_wrench_residual, residual, 1e-12);
+      EXPECT_NEAR(e.grasp, sum - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance +
+                               p.weight_equilibrium * residual * residual,
                   1e-9 * (1 + std::abs(sum)));
       // The floor is a lower bound: the quality part never goes below zero.
       EXPECT_GE(sum - e.floor, -1e-12);
     }
   }
+}
+
+void check_against_definitions(const Model& m, int trials, unsigned seed) {
+  check_against_definitions(m, trials, seed, m.defaults);
+  Params frictionless = m.defaults;  // the paper's frictionless map
+  frictionless.eval_friction = 0.0;
+  frictionless.eval_torsion_m = 0.0;
+  check_against_definitions(m, trials, seed + 100, frictionless);
 }
 
 TEST(Evaluation, MatchesSingularValueDefinitions) { check_against_definitions(*model_with_pads(0), 5, 1); }
@@ -127,9 +145,10 @@ TEST(Evaluation, EveryWeightChangesEpsGrasp) {
   const double e0 = evaluate_configuration(*m, base, s.q, object, s.world_T_object, data.kin, data.contacts, data.eval_ws).grasp;
   for (const char* key : {"eval.weight_velocity_1", "eval.weight_velocity_2", "eval.weight_force_1", "eval.weight_force_2",
                           "eval.weight_passive_1", "eval.weight_passive_2", "eval.weight_active_1",
-                          "eval.weight_active_2", "planner.pad_alignment_weight", "planner.grip_balance_weight"}) {
+                          "eval.weight_active_2", "planner.pad_alignment_weight", "planner.grip_balance_weight",
+                          "eval.friction", "eval.torsion_m"}) {
     Params p = base;
-    set_param(p, key, base.*(find_param(key)->member) + 0.5);
+    set_param(p, key, base.*(find_param(key)->member) + (std::string(key) == "eval.torsion_m" ? 0.005 : 0.5));
     const double e1 = evaluate_configuration(*m, p, s.q, object, s.world_T_object, data.kin, data.contacts, data.eval_ws).grasp;
     EXPECT_NE(e0, e1) << key;
   }
@@ -182,6 +201,43 @@ TEST(Gradient, PredictsDirectionalChanges) {
     const double t = 1e-4;
     const double numeric = (eps_along(t) - eps_along(-t)) / (2 * t);
     EXPECT_NEAR(data.gradient.dot(d), numeric, 1e-3 * (1.0 + std::abs(numeric))) << object.name;
+  }
+}
+
+}  // namespace
+}  // namespace graspd::engine
+
+namespace graspd::engine {
+namespace {
+
+// The analytic gradient (one evaluation, the chain rule through the kinematics and the surface)
+// against the central differences, for every shape, the default and the frictionless map, the
+// default hand and one with more pads than fingers.
+TEST(Gradient, AnalyticMatchesCentralDifferences) {
+  for (int extra : {0, 1}) {
+    auto m = model_with_pads(extra);
+    PlannerData data;
+    resize_planner(*m, data);
+    std::mt19937 rng(11 + extra);
+    Params frictionless = m->defaults;
+    frictionless.eval_friction = frictionless.eval_torsion_m = 0.0;
+    frictionless.weight_force_1 = frictionless.weight_velocity_1 = 0.3;  // the extreme-eigenvalue terms too
+    frictionless.weight_passive_1 = frictionless.weight_active_1 = 0.05;
+    for (const Params& p : {m->defaults, frictionless}) {
+      for (const ObjectModel& object : test::every_shape()) {
+        for (int trial = 0; trial < 3; ++trial) {
+          const HandSetup s = random_setup(*m, rng);
+          grasp_gradient(*m, p, s.q, object, s.world_T_object, data);
+          const Eigen::VectorXd reference = data.gradient;
+          grasp_gradient_analytic(*m, p, s.q, object, s.world_T_object, data);
+          EXPECT_EQ(data.gradient_evaluations, 1);
+          const double scale = std::max(reference.norm(), 1e-3);
+          EXPECT_LE((data.gradient - reference).norm(), 1e-6 * scale)
+              << object.name << " extra pads " << extra << " trial " << trial << "\nanalytic  "
+              << data.gradient.transpose() << "\nreference " << reference.transpose();
+        }
+      }
+    }
   }
 }
 
