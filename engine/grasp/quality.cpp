@@ -63,11 +63,14 @@ struct HullFigures {
   double depth = 0.0, volume = 0.0;
   std::vector<int> vertices;
 };
-bool hull_figures(const Wrenches& points, bool want_volume, bool want_vertices, HullFigures& out) {
+bool hull_figures(const Wrenches& points, bool want_volume, bool want_vertices, HullFigures& out, bool joggle = false) {
   std::vector<coordT> coords(points.data(), points.data() + points.size());
   QhullRun run;
   qhT* qh = run.qh();
-  char options[] = "qhull Qt";
+  // Qt triangulates merged facets; QJ joggles the input instead (simplicial facets, no merging:
+  // much faster on the many coplanar points of a Minkowski sum, depth exact to ~1e-11).
+  char exact[] = "qhull Qt", joggled[] = "qhull QJ";
+  char* options = joggle ? joggled : exact;
   if (qh_new_qhull(qh, 6, static_cast<int>(points.cols()), coords.data(), False, options, nullptr, run.err()) != 0)
     return false;
   double depth = std::numeric_limits<double>::infinity();
@@ -90,7 +93,7 @@ bool hull_figures(const Wrenches& points, bool want_volume, bool want_vertices, 
 Wrenches prune_to_hull(const Wrenches& points) {
   if (points.cols() < 8 || wrench_rank(points) < 6) return points;
   HullFigures h;
-  if (!hull_figures(points, false, true, h)) return points;
+  if (!hull_figures(points, false, true, h, true)) return points;
   Wrenches out(6, static_cast<Eigen::Index>(h.vertices.size()));
   for (std::size_t i = 0; i < h.vertices.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = points.col(h.vertices[i]);
   return out;
@@ -114,7 +117,7 @@ double epsilon_linf(const Wrenches& wrenches, int per_contact) {
   }
   if (wrench_rank(sum) < 6) return 0.0;
   HullFigures h;
-  if (!hull_figures(sum, false, false, h)) return 0.0;
+  if (!hull_figures(sum, false, false, h, true)) return 0.0;
   return std::max(0.0, h.depth);
 }
 
@@ -156,7 +159,7 @@ Wrenches friction_cone_wrenches(const ContactState& contacts, const Vec3& object
   return W;
 }
 
-GraspQuality grasp_quality_from_wrenches(const Wrenches& wrenches, int per_contact, const Wrenches& normals) {
+GraspQuality grasp_quality_from_wrenches(const Wrenches& wrenches, int per_contact, const Wrenches& normals, bool linf) {
   GraspQuality q;
   WrenchColumns N = normals.leftCols(std::min<Eigen::Index>(normals.cols(), kMaxMinNormPoints));
   SimplexWeights f;
@@ -169,7 +172,7 @@ GraspQuality grasp_quality_from_wrenches(const Wrenches& wrenches, int per_conta
   q.force_closure = h.depth > kRankTolerance;
   if (!q.force_closure) return q;
   q.epsilon_l1 = h.depth;
-  q.epsilon_linf = epsilon_linf(wrenches, per_contact);
+  if (linf) q.epsilon_linf = epsilon_linf(wrenches, per_contact);
   return q;
 }
 
@@ -179,7 +182,7 @@ GraspQuality grasp_quality(const ContactState& contacts, const Vec3& object_orig
   const Eigen::Index m_c = contacts.distance_m.size();
   WrenchColumns N;
   normal_wrenches(contacts, object_origin_world_m, rho_m, N);
-  return grasp_quality_from_wrenches(W, m_c > 0 ? static_cast<int>(W.cols() / m_c) : 1, N);
+  return grasp_quality_from_wrenches(W, m_c > 0 ? static_cast<int>(W.cols() / m_c) : 1, N, friction.linf);
 }
 
 void normal_wrenches(const ContactState& contacts, const Vec3& object_origin_world_m, double rho_m, WrenchColumns& W) {

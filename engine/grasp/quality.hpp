@@ -23,6 +23,7 @@ struct FrictionModel {
   double mu = 0.5;              ///< Coulomb coefficient of the cones
   int cone_edges = 8;           ///< edges of the pyramid that approximates each cone (>= 3)
   double torsion_m = 0.0;       ///< soft finger: |moment about n| <= torsion_m * f_n (0: hard point contact)
+  bool linf = true;             ///< also the L-infinity epsilon (a Minkowski sum: the dearest measure)
 };
 
 /// The measures of one grasp.
@@ -48,7 +49,8 @@ GraspQuality grasp_quality(const ContactState& contacts, const Vec3& object_orig
 /// The same from given edge wrenches (6 x n, `per_contact` columns per contact; the L-infinity
 /// epsilon needs the grouping).
 GraspQuality grasp_quality_from_wrenches(const Eigen::Matrix<double, 6, Eigen::Dynamic>& wrenches,
-                                         int per_contact, const Eigen::Matrix<double, 6, Eigen::Dynamic>& normals);
+                                         int per_contact, const Eigen::Matrix<double, 6, Eigen::Dynamic>& normals,
+                                         bool linf = true);
 
 /// The most points `min_norm_point` takes.
 inline constexpr int kMaxMinNormPoints = 32;

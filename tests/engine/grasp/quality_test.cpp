@@ -68,7 +68,7 @@ TEST(Quality, CrossPolytopeAndCubeHaveTheirInnerRadii) {
   EXPECT_TRUE(q.force_closure);
   EXPECT_EQ(q.wrench_rank, 6);
   EXPECT_NEAR(q.epsilon_l1, 1.0 / std::sqrt(6.0), 1e-12);
-  EXPECT_NEAR(q.epsilon_linf, 1.0, 1e-12);
+  EXPECT_NEAR(q.epsilon_linf, 1.0, 1e-9);  // joggled hull
   EXPECT_NEAR(q.volume, 64.0 / 720.0, 1e-12);
   EXPECT_NEAR(q.net_wrench_residual, 0.0, 1e-15);  // e_1 and -e_1 balance
 }
@@ -123,7 +123,7 @@ TEST(Quality, ThreeAndFourSymmetricContactsOnASphereCloseWithFriction) {
     EXPECT_TRUE(q.force_closure) << dirs.size();
     EXPECT_EQ(q.wrench_rank, 6);
     EXPECT_GT(q.epsilon_l1, 0.0);
-    EXPECT_GE(q.epsilon_linf, q.epsilon_l1);  // each force <= 1 contains sum of forces <= 1
+    EXPECT_GE(q.epsilon_linf, q.epsilon_l1 - 1e-9);  // each force <= 1 contains sum of forces <= 1
     EXPECT_NEAR(q.net_wrench_residual, 0.0, 1e-12);  // the normals balance without friction
     // Closed form of the bound: a pure force along a cone's axis needs no friction, and a pure
     // torque about a normal through the centre only the friction of the others (<= mu per
