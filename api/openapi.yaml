@@ -196,6 +196,7 @@ components:
         object: {type: string, description: an object of the scene (default its default object)}
         physics: {enum: [ode, none], default: none, description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly'}
         params: {type: object, additionalProperties: {type: number}}
+        profile: {enum: [graspd, paper], default: graspd, description: 'paper: Eqns (18)-(29) with every departure off (docs/grasp-math.md), applied before params'}
     SessionSummary:
       type: object
       required: [id, scenario, object, physics, t_s, tick, paused, time_scale, clients, age_s, idle_s]

@@ -313,6 +313,12 @@ std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t
   w.num(s.self_collision_barrier);
   w.raw(",\"pad_alignment\":");
   w.num(s.pad_alignment);
+  w.raw(",\"grip_balance\":");
+  w.num(s.grip_balance);
+  w.raw(",\"equilibrium\":");
+  w.num(s.equilibrium);
+  w.raw(",\"net_wrench_residual\":");
+  w.num(s.net_wrench_residual);
   w.raw("},\"approach_active\":");
   w.raw(s.approach_active ? "true" : "false");
   w.raw(",\"contact_distance_m\":");

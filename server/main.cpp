@@ -11,6 +11,7 @@
 
 #include "engine/driver/plugin.hpp"
 #include "engine/driver/simulation.hpp"
+#include "engine/grasp/profile.hpp"
 #include "engine/loop/runner.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/bench_rt.hpp"
@@ -29,6 +30,7 @@ struct RunOptions {
   std::string csv_path, summary_path, object, config;
   std::uint64_t seed = 1;
   std::vector<std::string> assignments;
+  std::string profile = "graspd";
   std::string driver, driver_config;       ///< --driver NAME|PATH, --driver-config FILE
   std::vector<std::string> plugin_dirs;    ///< --plugin-dir (default: default_plugin_dirs())
 };
@@ -68,6 +70,7 @@ int run(const RunOptions& o) {
   auto model = load_model_with_object(config, o.object);
   for (const std::string& w : model->warnings) std::cerr << "warning: " << w << '\n';
   Params params = model->defaults;
+  apply_profile(params, o.profile);  // --profile paper: every departure off; --set overrides it
   for (const std::string& a : o.assignments) apply_assignment(params, a);
   const SessionSetup setup =
       make_setup(*model, o.scenario, params, model->object_index(model->default_object), o.seed, o.duration_s,
@@ -191,6 +194,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--object", o.object, "built-in object name or a mesh file (OBJ, STL, PLY, glTF)");
   run_cmd->add_option("--seed", o.seed, "seed of every random source")->capture_default_str();
   run_cmd->add_option("--set", o.assignments, "key=value (graspd params lists the keys)");
+  run_cmd->add_option("--profile", o.profile, "graspd (default) or paper: Eqns (18)-(29) with every departure off (docs/grasp-math.md)");
   run_cmd->add_option("--config", o.config, "scene configuration (default: assets/config/default.json)");
   run_cmd->add_option("--driver", o.driver, "sim (default), or a robot driver plugin NAME or PATH (implies --realtime)");
   run_cmd->add_option("--driver-config", o.driver_config, "the driver's configuration (JSON; api/driver-udp.md)");

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "engine/grasp/profile.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/ws.hpp"
 
@@ -147,8 +148,8 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
     if (body.is_discarded()) return error_response(req, 400, "malformed_json", "the body is not valid JSON");
     if (!body.is_object()) return error_response(req, 400, "bad_request", "the body must be a JSON object");
     for (const auto& [k, v] : body.items())
-      if (k != "scenario" && k != "params" && k != "object" && k != "physics")
-        return error_response(req, 400, "unknown_field", "field '" + k + "' is not known (scenario, params, object, physics)");
+      if (k != "scenario" && k != "params" && k != "object" && k != "physics" && k != "profile")
+        return error_response(req, 400, "unknown_field", "field '" + k + "' is not known (scenario, params, object, physics, profile)");
     bool physics = false;
     if (body.contains("physics")) {
       if (!body["physics"].is_string() || (body["physics"] != "ode" && body["physics"] != "none"))
@@ -167,6 +168,14 @@ StringResponse handle_rest(ServerContext& ctx, const StringRequest& req) {
         return error_response(req, 400, "unknown_object", "object '" + object + "' does not exist in the scene");
     }
     engine::Params params = mgr.model().defaults;
+    if (body.contains("profile")) {  // a table of parameter values on top of the defaults; params then override it
+      if (!body["profile"].is_string()) return error_response(req, 400, "bad_request", "profile: must be a string");
+      try {
+        engine::apply_profile(params, body["profile"].get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        return error_response(req, 400, "unknown_profile", std::string("profile: ") + e.what());
+      }
+    }
     if (body.contains("params")) {
       if (!body["params"].is_object()) return error_response(req, 400, "bad_request", "params: must be an object of key: number");
       for (const auto& [k, v] : body["params"].items()) {

@@ -223,6 +223,10 @@ double contact_evaluation(const Eigen::VectorXd& distance_m, double weight) {
   return weight * distance_m.squaredNorm() / (2.0 * static_cast<double>(distance_m.size()));
 }
 
+double contact_evaluation(const Eigen::VectorXd& distance_m, const Eigen::VectorXd& target_m, double weight) {
+  return weight * (distance_m - target_m).squaredNorm() / (2.0 * static_cast<double>(distance_m.size()));
+}
+
 Evaluation evaluate(const Model& model, const Params& params, const ContactState& contacts,
                     const ObjectModel& object, const Pose& world_T_object, const Eigen::VectorXd& theta_rad,
                     EvaluationWorkspace& ws, bool want_partials) {

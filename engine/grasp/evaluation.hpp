@@ -72,4 +72,8 @@ Evaluation evaluate(const Model& model, const Params& params, const ContactState
 /// eps_contact = l^T M_l l / (2 m_c) with M_l = weight * I.
 double contact_evaluation(const Eigen::VectorXd& distance_m, double weight);
 
+/// eps_contact against distance targets: (l - l*)^T M_l (l - l*) / (2 m_c) (the planner drives l
+/// to l*: 0 headless; the closing and grip distances in physical sessions). No allocation.
+double contact_evaluation(const Eigen::VectorXd& distance_m, const Eigen::VectorXd& target_m, double weight);
+
 }  // namespace graspd::engine

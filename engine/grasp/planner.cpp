@@ -488,6 +488,8 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   else
     data.evaluation = evaluate_configuration(model, params, q, object, world_T_object, data.kin, data.contacts,
                                              data.eval_ws);
+  // eps_contact against the distances the contact term drives to (0 but for gripping pads).
+  data.evaluation.contact = contact_evaluation(data.contacts.distance_m, data.distance_target_m, params.contact_weight);
   grasp_matrix_G(data.contacts, q.world_T_palm.translation_m, data.G);
   data.G.middleCols<3>(m_theta) *= L;
 

@@ -25,6 +25,13 @@ constexpr std::array kPaper = {
     ProfileEntry{"planner.self_collision_weight", 0.0, "not in Eqn (18)"},
     ProfileEntry{"planner.link_clearance_m", 0.0, "Eqn (28) has no task above the contact term"},
     ProfileEntry{"approach.clearance_m", 0.0, "the virtual object model, Eqn (29), is grasped at contact"},
+    ProfileEntry{"planner.null_space_scaled", 0.0, "Eqn (28)'s null-space term is not scaled"},
+    ProfileEntry{"grip.null_space_when_held", 1.0, "Eqn (28) runs in every phase"},
+    ProfileEntry{"grip.palm_lead_m", 1.0, "no bound on the palm command's lead over the measured palm (the range's top)"},
+    ProfileEntry{"grip.palm_lead_rad", 3.2, "no bound on the palm command's rotation lead"},
+    ProfileEntry{"grip.finger_lead_rad", 10.0, "no bound on the finger commands' lead"},
+    ProfileEntry{"grip.closing_palm_lead_m", 1.0, "no bound on the palm lead while closing"},
+    ProfileEntry{"scenario.palm_rate_rad_s", 100.0, "lift and track keep planner.max_palm_rate_rad_s (no 0.05 rad/s cap)"},
 };
 
 }  // namespace

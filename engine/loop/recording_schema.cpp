@@ -26,7 +26,7 @@ const std::array kGroups = {
               [](M, D d, std::span<double> out) { out[0] = d.t_s - d.params.dt_s; }},
   ColumnGroup{"eps_grasp", ColumnRepeat::One, "1", "grasp evaluation eps_grasp, Eqn (27), at the planner's state",
               [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grasp; }},
-  ColumnGroup{"eps_contact", ColumnRepeat::One, "m^2", "contact evaluation l^T M_l l against the planner's distance targets",
+  ColumnGroup{"eps_contact", ColumnRepeat::One, "m^2", "contact evaluation (l - l*)^T M_l (l - l*) / (2 m_c) against the planner's distance targets l*",
               [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.contact; }},
   ColumnGroup{"", ColumnRepeat::PerEvaluation, "1", "the paper's evaluation functions (grasp-math.md section 4)",
               [](M, D d, std::span<double> out) {
@@ -56,7 +56,7 @@ const std::array kGroups = {
               [](M, D d, std::span<double> out) {
                 for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.grasp_target.translation_m[i];
               }},
-  ColumnGroup{"eps_contact_true", ColumnRepeat::One, "m^2", "contact evaluation of the true distances against 0",
+  ColumnGroup{"eps_contact_true", ColumnRepeat::One, "m^2", "contact evaluation of the true distances against the planner's distance targets",
               [](M, D d, std::span<double> out) { out[0] = d.eps_contact_true; }},
   ColumnGroup{"approach", ColumnRepeat::One, "bool", "1 while the virtual object approaches",
               [](M, D d, std::span<double> out) { out[0] = d.virtual_object.active ? 1.0 : 0.0; }},
@@ -66,6 +66,10 @@ const std::array kGroups = {
               [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.self_collision_barrier; }},
   ColumnGroup{"pad_alignment", ColumnRepeat::One, "1", "pad-alignment term of eps_grasp",
               [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.pad_alignment; }},
+  ColumnGroup{"grip_balance", ColumnRepeat::One, "1", "grip-balance term of eps_grasp", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grip_balance; }},
+  ColumnGroup{"equilibrium", ColumnRepeat::One, "1", "equilibrium term of eps_grasp (eval.weight_equilibrium * residual^2)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.equilibrium; }},
+  ColumnGroup{"net_wrench_residual", ColumnRepeat::One, "1", "min |W f| over f >= 0, sum f = 1: 0 when the pads balance without friction (docs/grasp-math.md)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.net_wrench_residual; }},
+  ColumnGroup{"wrench_rank", ColumnRepeat::One, "1", "dimension of the wrench space the contacts span (the contact map's informative eigenvalues)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.wrench_rank; }},
   ColumnGroup{"phase", ColumnRepeat::One, "enum", "grasp phase: 0 approach, 1 closing, 2 held, 3 lifting, 4 carrying",
               [](M, D d, std::span<double> out) { out[0] = static_cast<double>(d.grasp.phase); }},
   ColumnGroup{"on_table", ColumnRepeat::One, "bool", "1 while the object touches the table",

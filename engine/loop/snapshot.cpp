@@ -37,6 +37,9 @@ void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
   s.joint_limit_barrier = e.joint_limit_barrier;
   s.self_collision_barrier = e.self_collision_barrier;
   s.pad_alignment = e.pad_alignment;
+  s.grip_balance = e.grip_balance;
+  s.equilibrium = e.equilibrium;
+  s.net_wrench_residual = e.net_wrench_residual;
   s.approach_active = d.virtual_object.active;
   const auto pads = std::min<std::size_t>(s.contact_distance_m.size(), static_cast<std::size_t>(model.pad_count()));
   for (std::size_t k = 0; k < pads; ++k) {

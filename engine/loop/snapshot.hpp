@@ -35,6 +35,7 @@ struct Snapshot {
   double eps_grasp = 0, eps_contact = 0, eps_contact_true = 0;
   std::array<double, 8> eps_components{};  ///< kEvaluationNames order
   double joint_limit_barrier = 0, self_collision_barrier = 0, pad_alignment = 0;
+  double grip_balance = 0, equilibrium = 0, net_wrench_residual = 0;  ///< graspd's terms and the residual (docs/grasp-math.md)
   bool approach_active = false;
   std::vector<double> contact_distance_m;       ///< l_k per pad (the planner's, against the belief)
   std::vector<double> contact_distance_true_m;  ///< per pad, against the true object pose

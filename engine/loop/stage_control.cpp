@@ -47,7 +47,8 @@ void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
 void control(const Model& model, SessionData& d) {
   if (PhysicsData* phys = d.physics.get()) control_physical(model, d, *phys);
   else compute_contacts(model, d.planner.kin, session_object(model, d), d.world_T_object_true, d.truth_contacts);
-  d.eps_contact_true = contact_evaluation(d.truth_contacts.distance_m, d.params.contact_weight);
+  // The true distances against the same targets as the planner's eps_contact.
+  d.eps_contact_true = contact_evaluation(d.truth_contacts.distance_m, d.planner.distance_target_m, d.params.contact_weight);
 }
 
 }  // namespace graspd::engine

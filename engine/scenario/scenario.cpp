@@ -1,5 +1,7 @@
 #include "engine/scenario/scenario.hpp"
 
+#include "engine/grasp/quality.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -127,8 +129,12 @@ ConvergenceReport convergence_report(const SessionData& data, double threshold) 
   };
   const double end_s = rec.at(n - 1, t_col) + 1e-9;
   const double first_end = disturbances.empty() ? end_s : disturbances.front()->t_s;
-  const double first = settle_time(rec.at(0, t_col), first_end, true);
+  // The first time eps_contact stays below its threshold (the hand may converge on the virtual
+  // object before it merges: that counts), and, apart, when the approach merged.
+  const double first = settle_time(rec.at(0, t_col), first_end, false);
   report.initial_convergence_s = first < 0 ? -1 : first - rec.at(0, t_col);
+  for (std::size_t r = 0; r < n && report.approach_merged_s < 0; ++r)
+    if (rec.at(r, a_col) == 0.0) report.approach_merged_s = rec.at(r, t_col) - rec.at(0, t_col);
 
   for (std::size_t i = 0; i < disturbances.size(); ++i) {
     const Event& e = *disturbances[i];
@@ -200,11 +206,11 @@ bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const
   const Recording& rec = data.recording;
   const std::size_t n = rec.size();
   const int t_col = rec.column("t"), phase_col = rec.column("phase"), drift_col = rec.column("in_hand_drift_m"),
-            est_col = rec.column("est_error_m"), ct_col = rec.column("eps_contact_true");
+            est_col = rec.column("est_error_m"), ct_col = rec.column("eps_contact_true"), c_col = rec.column("eps_contact");
   p.t_s = e.t_s;
   p.impulse_Ns = Vec3(e.values[0], e.values[1], e.values[2]);
   const double drift_end = rec.at(n - 1, drift_col);
-  double drift_last_out = -1, est_last_out = -1, ct_last_out = -1;
+  double drift_last_out = -1, est_last_out = -1, ct_last_out = -1, c_last_out = -1;
   bool seen = false;
   p.held = true;
   for (std::size_t r = 0; r < n; ++r) {
@@ -221,6 +227,8 @@ bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const
     if (std::abs(drift - drift_end) > criteria.drift_settle_m) drift_last_out = t;
     if (est > criteria.estimate_tolerance_m) est_last_out = t;
     if (ct > criteria.eps_contact_threshold) ct_last_out = t;
+    p.eps_contact_peak = std::max(p.eps_contact_peak, rec.at(r, c_col));
+    if (rec.at(r, c_col) > criteria.eps_contact_threshold) c_last_out = t;
     if (static_cast<int>(rec.at(r, phase_col)) < static_cast<int>(GraspPhase::Held)) p.held = false;
   }
   if (!seen) return false;
@@ -229,6 +237,7 @@ bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const
   p.drift_settle_s = settle(drift_last_out);
   p.estimate_recovery_s = settle(est_last_out);
   p.eps_contact_true_recovery_s = settle(ct_last_out);
+  p.eps_contact_recovery_s = settle(c_last_out);
   return true;
 }
 
@@ -283,6 +292,7 @@ json convergence_json(const SessionData& data, bool& success) {
   json conv;
   conv["threshold"] = report.threshold;
   conv["initial_s"] = time_or_null(report.initial_convergence_s);
+  conv["approach_merged_s"] = time_or_null(report.approach_merged_s);
   json recoveries = json::array();
   success = report.initial_convergence_s >= 0 && report.initial_convergence_s <= 1.5;
   for (const auto& r : report.recoveries) {
@@ -300,6 +310,25 @@ json convergence_json(const SessionData& data, bool& success) {
   return conv;
 }
 
+/// The classic quality measures of the final grasp (docs/grasp-math.md section 6): the planner's
+/// contacts against what it grasps, and the true contacts against the true object.
+json quality_json(const Model& model, const SessionData& data) {
+  const Params& p = data.params;
+  const FrictionModel friction{p.quality_friction, static_cast<int>(p.quality_cone_edges), p.quality_torsion_m};
+  const double rho = model.objects[static_cast<std::size_t>(data.setup.object)].rho_m;
+  auto figures = [](const GraspQuality& q) {
+    return json{{"epsilon_l1", q.epsilon_l1},   {"epsilon_linf", q.epsilon_linf}, {"volume", q.volume},
+                {"force_closure", q.force_closure}, {"net_wrench_residual", q.net_wrench_residual},
+                {"wrench_rank", q.wrench_rank}};
+  };
+  json j = figures(grasp_quality(data.planner.contacts, data.grasp_target.translation_m, rho, friction));
+  j["true"] = figures(grasp_quality(data.truth_contacts, data.world_T_object_true.translation_m, rho, friction));
+  j["friction"] = p.quality_friction;
+  j["cone_edges"] = friction.cone_edges;
+  j["torsion_m"] = p.quality_torsion_m;
+  return j;
+}
+
 json push_json(const GraspReport::PushRecovery& r) {
   return {{"t", r.t_s},
           {"impulse_Ns", {r.impulse_Ns.x(), r.impulse_Ns.y(), r.impulse_Ns.z()}},
@@ -310,6 +339,8 @@ json push_json(const GraspReport::PushRecovery& r) {
           {"estimate_recovery_s", time_or_null(r.estimate_recovery_s)},
           {"eps_contact_true_peak", r.eps_contact_true_peak},
           {"eps_contact_true_recovery_s", time_or_null(r.eps_contact_true_recovery_s)},
+          {"eps_contact_peak", r.eps_contact_peak},
+          {"eps_contact_recovery_s", time_or_null(r.eps_contact_recovery_s)},
           {"held", r.held}};
 }
 
@@ -361,6 +392,7 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     events.push_back({{"t", e.t_s}, {"type", event_name(e.type)}, {"values", e.values}});
   j["events"] = events;
   j["events_dropped"] = data.events_dropped;
+  j["quality"] = quality_json(model, data);
   bool success = false;
   j["convergence"] = convergence_json(data, success);
   if (data.setup.physics) {

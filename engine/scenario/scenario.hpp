@@ -31,7 +31,8 @@ void run_to_end(const Model& model, SessionData& data);
 /// Convergence and recovery figures computed from a recording and its events.
 struct ConvergenceReport {
   double threshold = 1e-6;
-  double initial_convergence_s = -1;  ///< time from start after which eps_contact stays below (merged), -1: never
+  double initial_convergence_s = -1;  ///< time from start after which eps_contact stays below its threshold, -1: never
+  double approach_merged_s = -1;      ///< time from start when the virtual object merged into the real one, -1: never
   struct Recovery {
     Event event;
     double eps_contact_before = 0, eps_grasp_before = 0;
@@ -70,6 +71,7 @@ struct GraspReport {
     double drift_settle_s = -1;            ///< -1: still moving at the end
     double estimate_error_peak_m = 0, estimate_recovery_s = -1;
     double eps_contact_true_peak = 0, eps_contact_true_recovery_s = -1;
+    double eps_contact_peak = 0, eps_contact_recovery_s = -1;  ///< the planner's (against its distance targets)
     bool held = true;                      ///< the grasp phase stayed held or later
   };
   std::vector<PushRecovery> pushes;

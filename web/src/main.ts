@@ -78,12 +78,13 @@ async function restJson(method: string, path: string, body?: unknown): Promise<a
 }
 
 /// A new session from the page's query (physics, scenario, object); the physical world by default.
-async function createSession(opts: { physics?: string; scenario?: string; object?: string } = {}): Promise<string> {
+async function createSession(opts: { physics?: string; scenario?: string; object?: string; profile?: string } = {}): Promise<string> {
   const body: Record<string, string> = { physics: opts.physics ?? query.get('physics') ?? 'ode' };
   const scenario = opts.scenario ?? query.get('scenario') ?? (body.physics === 'ode' ? 'lift' : 'fig12');
   if (scenario) body.scenario = scenario;
   const object = opts.object ?? query.get('object');
   if (object) body.object = object;
+  if (opts.profile && opts.profile !== 'graspd') body.profile = opts.profile;
   const s = await restJson('POST', '/api/v1/sessions', body);
   return s.id as string;
 }
@@ -119,7 +120,7 @@ const panel = new Panel($('panel-host'), {
   overlay: (name, on) => view.setOverlay(name, on),
 });
 
-async function switchSession(opts: { object: string; physics: string; scenario: string }): Promise<void> {
+async function switchSession(opts: { object: string; physics: string; scenario: string; profile?: string }): Promise<void> {
   try {
     const id = await createSession(opts);
     sessionId = id;

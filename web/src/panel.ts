@@ -36,7 +36,7 @@ export const paramGroups: { title: string; keys: string[] }[] = [
 export interface PanelActions {
   setParam(key: string, value: number): void;
   reset(scenario: string): void;
-  newSession(opts: { object: string; physics: string; scenario: string }): void;
+  newSession(opts: { object: string; physics: string; scenario: string; profile?: string }): void;
   overlay(name: OverlayName, on: boolean): void;
 }
 
@@ -52,7 +52,7 @@ export interface InteractionSettings {
 export class Panel {
   readonly gui: GUI;
   readonly values: Record<string, number> = {};
-  readonly session = { scenario: '', object: '', physics: 'ode' };
+  readonly session = { scenario: '', object: '', physics: 'ode', profile: 'graspd' };
   readonly interaction: InteractionSettings = { impulse_Ns: 0.3, push_Ns: 0.4, random_Ns: 0.3, move_dx_m: 0, move_dy_m: 0.03, move_dz_m: 0 };
   readonly overlays: Record<string, boolean> = Object.fromEntries(overlayNames.map((n) => [n, true]));
   private controllers = new Map<string, Controller>();
@@ -124,6 +124,10 @@ export class Panel {
     f.add(this.session, 'physics', ['ode', 'none'])
       .name('physics (new session)')
       .onFinishChange((v: string) => this.actions.newSession({ ...this.session, physics: v }));
+    // paper: Eqns (18)-(29) with every departure of graspd off (docs/grasp-math.md).
+    f.add(this.session, 'profile', ['graspd', 'paper'])
+      .name('profile (new session)')
+      .onFinishChange((v: string) => this.actions.newSession({ ...this.session, profile: v }));
   }
 
   private addParam(folder: GUI, s: ParamSpec): void {

@@ -69,3 +69,37 @@ TEST(GraspQuality, Fig12EndsInForceClosureBetterThanWithoutTheNullSpace) {
 
 }  // namespace
 }  // namespace graspd::engine
+
+#include "engine/grasp/profile.hpp"
+
+namespace graspd::engine {
+namespace {
+
+// --profile paper in fig12 (headless) and lift (physical): the session runs with every departure
+// at its paper value, read back from the running session's parameters and planner.
+TEST(PaperProfile, Fig12AndLiftRunWithEveryDepartureOff) {
+  auto model = load_model(test::default_config());
+  Params paper = model->defaults;
+  apply_profile(paper, "paper");
+  for (const char* scenario : {"fig12", "lift"}) {
+    const bool physics = std::string(scenario) == "lift";
+    const SessionSetup setup = make_setup(*model, scenario, paper, model->object_index("sphere"), 1, 0.3, physics);
+    auto session = make_session(*model, setup);
+    run_to_end(*model, *session);
+    const Params& p = session->params;
+    for (const ProfileEntry& e : profile_entries("paper")) {
+      const ParamSpec* spec = find_param(e.key);
+      ASSERT_NE(spec, nullptr) << e.key;
+      EXPECT_EQ(p.*(spec->member), e.value) << scenario << " " << e.key;
+    }
+    EXPECT_EQ(p.max_palm_rate_rad_s, model->defaults.max_palm_rate_rad_s) << scenario << ": no palm rate cap";
+    EXPECT_FALSE(session->planner.null_space_scaled) << scenario;
+    // eps_grasp is the sum of Eqn (18): no term of graspd's.
+    const Evaluation& e = session->planner.evaluation;
+    EXPECT_EQ(e.equilibrium + e.pad_alignment + e.grip_balance + e.joint_limit_barrier + e.self_collision_barrier, 0.0)
+        << scenario;
+  }
+}
+
+}  // namespace
+}  // namespace graspd::engine
