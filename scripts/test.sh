@@ -5,15 +5,26 @@ cd "$(dirname "$0")/.."
 
 export BUILD_DIR="${BUILD_DIR:-build}"
 
+# What the tests use besides the build (chromium for tests/web); build.sh then finds it installed.
+bash scripts/setup.sh --tests
 bash scripts/build.sh
 
 # The server tests (tests/server, run by ctest) drive a real graspd serve with node's ws client.
 echo "test: npm packages of the server tests"
 npm ci --prefix tests/server --no-audit --no-fund
+# The study tests validate the Kubernetes manifests with kubernetes-models (tests/study).
+npm ci --prefix tests/study --no-audit --no-fund
 
 echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=error
+
+# Hardening (docs/hardening.md): each fuzz target briefly on its corpus (tests/fuzz), then a short soak
+# (8 physical sessions, 20 clients, exports, reconnects; fails on memory growth or a lost client).
+echo "test: fuzz targets, ${FUZZ_SECONDS:-20} s each"
+bash scripts/fuzz.sh all "${FUZZ_SECONDS:-20}"
+echo "test: soak, ${SOAK_SECONDS:-150} s"
+bash scripts/soak.sh "${SOAK_SECONDS:-150}"
 
 # The browser client: its unit tests (Vitest: protocol handling, plot buffers, reconnects), then
 # the end-to-end tests in headless Debian chromium against a real graspd serve (tests/web).

@@ -13,22 +13,58 @@ namespace {
 constexpr std::array kScenarios = {
     ScenarioInfo{"fig12",
                  "the paper's Fig. 12: approach from >= 20 cm through the virtual object, the object jumps 3 cm "
-                 "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s"},
+                 "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s",
+                 ScenarioPhysics::Either},
     ScenarioInfo{"lift",
                  "physics: the object rests on the table, the hand approaches from >= 20 cm through the virtual object, "
-                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s"},
+                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s",
+                 ScenarioPhysics::Physical},
     ScenarioInfo{"track",
                  "physics: the hand grasps the object on the table, then the drag spring pulls it along a circle "
-                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp"},
-    ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens"},
+                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp",
+                 ScenarioPhysics::Physical},
+    ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens", ScenarioPhysics::Either},
 };
 
 /// Offset of the hand's grasp centre from the object at the start of an approach.
 const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 
+/// The lift's push (N s): the signed impulse along scenario.push_direction_deg in the xy plane;
+/// exact on the axes, so that the default (90 deg) gives (0, impulse, 0) to the last bit.
+Vec3 push_impulse_Ns(const Params& p) {
+  const double quarter_turns = p.scenario_push_direction_deg / 90.0;
+  if (quarter_turns == std::round(quarter_turns)) {
+    const int q = ((static_cast<int>(quarter_turns) % 4) + 4) % 4;
+    constexpr double kCos[4] = {1, 0, -1, 0}, kSin[4] = {0, 1, 0, -1};
+    return Vec3(p.scenario_push_impulse_Ns * kCos[q], p.scenario_push_impulse_Ns * kSin[q], 0.0);
+  }
+  const double a = p.scenario_push_direction_deg * M_PI / 180.0;
+  return Vec3(p.scenario_push_impulse_Ns * std::cos(a), p.scenario_push_impulse_Ns * std::sin(a), 0.0);
+}
+
 }  // namespace
 
 std::span<const ScenarioInfo> scenarios() { return kScenarios; }
+
+const ScenarioInfo* find_scenario(std::string_view name) {
+  for (const ScenarioInfo& s : kScenarios)
+    if (name == s.name) return &s;
+  return nullptr;
+}
+
+bool session_physics(std::string_view scenario, std::optional<bool> requested) {
+  const ScenarioInfo* info = find_scenario(scenario);
+  if (info == nullptr) {
+    std::string known;
+    for (const ScenarioInfo& s : kScenarios) known += (known.empty() ? "" : ", ") + std::string(s.name);
+    throw std::invalid_argument("unknown scenario '" + std::string(scenario) + "' (known: " + known + ")");
+  }
+  const bool physical_only = info->physics == ScenarioPhysics::Physical;
+  if (!requested) return physical_only;
+  if (physical_only && !*requested)
+    throw std::invalid_argument("scenario '" + std::string(scenario) + "' needs physics ode, and physics none was requested");
+  return *requested;
+}
 
 Pose palm_pose_for_grasp_centre(const Model& model, const Vec3& grasp_centre_world_m) {
   Pose palm;
@@ -42,6 +78,7 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
   if (object < 0 || object >= static_cast<int>(model.objects.size()))
     throw std::invalid_argument("object index out of range");
   SessionSetup s;
+  s.remake = &make_setup;
   s.scenario = name;
   s.params = params;
   s.object = object;
@@ -78,7 +115,7 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
       s.hooks.held_motion.displacement_m = Vec3(0.0, 0.0, params.scenario_lift_height_m);
       s.hooks.held_motion.duration_s = params.scenario_lift_duration_s;
       if (params.scenario_push_impulse_Ns != 0.0)
-        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, Vec3(0.0, params.scenario_push_impulse_Ns, 0.0)});
+        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, push_impulse_Ns(params)});
     } else {
       // Track: once held, the drag spring pulls the object along a horizontal circle.
       s.hooks.drag_path.radius_m = params.scenario_track_radius_m;
@@ -400,7 +437,9 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     j["grasp"] = grasp_json(data, g);
     success = g.success;
   }
-  j["success"] = success;
+  // A lost object, or a summary that lost events, is no success.
+  j["object_lost"] = data.object_lost;
+  j["success"] = success && !data.object_lost && data.events_dropped == 0;
   json timing = json::object();
   for (int s = 0; s < kStageCount; ++s)
     timing[stage_name(s)] = data.tick > 0 ? data.timing.total_s[s] / static_cast<double>(data.tick) * 1e6 : 0.0;
