@@ -155,7 +155,7 @@ components:
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
                      forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
-                     refused, conflict, bad_http, uri_too_long, headers_too_large, http_version_not_supported]
+                     refused, conflict, unknown_profile, bad_http, uri_too_long, headers_too_large, http_version_not_supported]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}
@@ -211,6 +211,7 @@ components:
         object: {type: string, description: an object of the scene (default its default object)}
         physics: {enum: [ode, none], description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly. Default: the scenario''s (lift and track ode, fig12 and hold none, as in graspd run); a request that conflicts with the scenario (lift with none) gets 400 conflict naming both.'}
         params: {type: object, additionalProperties: {type: number}}
+        profile: {enum: [graspd, paper], default: graspd, description: 'paper: Eqns (18)-(29) with every departure off (docs/grasp-math.md), applied before params'}
     SessionSummary:
       type: object
       required: [id, scenario, object, physics, t_s, tick, paused, time_scale, clients, age_s, idle_s]

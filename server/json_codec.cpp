@@ -128,6 +128,12 @@ void telemetry_fields(Writer& w, const Snapshot& s) {
   w.num(s.self_collision_barrier);
   w.raw(",\"pad_alignment\":");
   w.num(s.pad_alignment);
+  w.raw(",\"grip_balance\":");
+  w.num(s.grip_balance);
+  w.raw(",\"equilibrium\":");
+  w.num(s.equilibrium);
+  w.raw(",\"net_wrench_residual\":");
+  w.num(s.net_wrench_residual);
   w.raw("},\"approach_active\":");
   w.raw(s.approach_active ? "true" : "false");
   w.raw(",\"contact_distance_m\":");

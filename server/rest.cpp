@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/grasp/profile.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "server/safe_text.hpp"
 #include "server/ws.hpp"
@@ -176,16 +177,17 @@ StringResponse list_sessions(Call& c) {
   return c.ok(200, {{"sessions", list}});
 }
 
-/// POST /sessions {scenario, params, object, physics}: the scenario decides the physics unless the
-/// request names one (engine::session_physics, the rule of the CLI too).
+/// POST /sessions {scenario, params, object, physics, profile}: the scenario decides the physics
+/// unless the request names one (engine::session_physics, the rule of the CLI too); a profile is a
+/// table of values on the defaults that params then override.
 StringResponse create_session(Call& c) {
   auto& mgr = c.ctx.sessions;
   json body = c.req.body().empty() ? json::object() : json::parse(c.req.body(), nullptr, false);
   if (body.is_discarded()) return c.error(400, "malformed_json", "the body is not valid JSON");
   if (!body.is_object()) return c.error(400, "bad_request", "the body must be a JSON object");
   for (const auto& [k, v] : body.items())
-    if (k != "scenario" && k != "params" && k != "object" && k != "physics")
-      return c.error(400, "unknown_field", "field '" + k + "' is not known (scenario, params, object, physics)");
+    if (k != "scenario" && k != "params" && k != "object" && k != "physics" && k != "profile")
+      return c.error(400, "unknown_field", "field '" + k + "' is not known (scenario, params, object, physics, profile)");
   std::optional<bool> physics;
   if (body.contains("physics")) {
     if (!body["physics"].is_string() || (body["physics"] != "ode" && body["physics"] != "none"))
@@ -204,6 +206,14 @@ StringResponse create_session(Call& c) {
       return c.error(400, "unknown_object", "object '" + object + "' does not exist in the scene");
   }
   engine::Params params = mgr.model().defaults;
+  if (body.contains("profile")) {
+    if (!body["profile"].is_string()) return c.error(400, "bad_request", "profile: must be a string");
+    try {
+      engine::apply_profile(params, body["profile"].get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      return c.error(400, "unknown_profile", std::string("profile: ") + e.what());
+    }
+  }
   if (body.contains("params"))
     if (auto problem = engine::params_from_json(body["params"], "params", params))
       return c.error(400, problem->code, problem->message);

@@ -21,6 +21,7 @@ export interface SessionRequest {
   physics?: string;
   scenario?: string;
   object?: string;
+  profile?: string;
 }
 
 export class Rest {

@@ -77,9 +77,10 @@ export class SessionLife {
   }
 
   /// A new session (from the panel: another object or physics); the URL names it.
-  async switchTo(opts: { object: string; physics: string; scenario: string }): Promise<void> {
+  async switchTo(opts: { object: string; physics: string; scenario: string; profile?: string }): Promise<void> {
     try {
-      const id = await this.app.rest.createSession(opts);
+      const { profile, ...rest } = opts;
+      const id = await this.app.rest.createSession(profile && profile !== 'graspd' ? { ...rest, profile } : rest);
       this.app.sessionId = id;
       this.nameInUrl(id, true);
       this.app.message(`new session ${id}: ${opts.object}, physics ${opts.physics}, scenario ${opts.scenario}`);
