@@ -32,7 +32,7 @@ paths:
     get:
       operationId: listParams
       responses:
-        '200': {description: Every parameter with its default, unit and range., content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
+        '200': {description: 'Every parameter with its default, unit and range.', content: {application/json: {schema: {$ref: '#/components/schemas/ParamList'}}}}
   /meshes/objects/{name}:
     get:
       operationId: getObjectMesh
@@ -50,8 +50,14 @@ paths:
         - {name: link, in: path, required: true, schema: {type: integer, minimum: 0}}
         - {name: visual, in: path, required: true, schema: {type: integer, minimum: 0}}
       responses:
-        '200': {description: The file, typed by its format., content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
+        '200': {description: 'The file, typed by its format.', content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
         '404': {$ref: '#/components/responses/Error'}
+  /schema/commands:
+    get:
+      operationId: commandSchemas
+      description: The JSON Schema of every command, generated from the command structs (engine/loop/commands.hpp); asyncapi.yaml's Command lists the same (a test checks it).
+      responses:
+        '200': {description: One object schema per op., content: {application/json: {schema: {type: object, required: [commands], properties: {commands: {type: array, items: {type: object}}}}}}}
   /sessions:
     get:
       operationId: listSessions
@@ -108,7 +114,12 @@ paths:
       - {name: to, in: query, description: last time (s), schema: {type: number}}
     get:
       operationId: exportTelemetry
-      description: The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`.
+      description: >-
+        The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`,
+        streamed in chunks (Transfer-Encoding: chunked) a block of rows at a time: the rows of the window when
+        the request arrived. At most 2 exports run at once (503 with Retry-After beyond). No token is needed:
+        the rows are the telemetry any watcher of the session's WebSocket gets without one, and the cap bounds
+        what exports cost.
       responses:
         '200':
           description: The rows.
@@ -117,6 +128,7 @@ paths:
             application/json: {schema: {$ref: '#/components/schemas/TelemetryExport'}}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '503': {description: 'Two exports are running (code busy); retry after Retry-After seconds.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
@@ -150,7 +162,7 @@ components:
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
                      forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
-                     refused]
+                     refused, conflict, unknown_profile, bad_http, uri_too_long, headers_too_large, http_version_not_supported]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}
@@ -175,8 +187,11 @@ components:
           items:
             type: object
             additionalProperties: false
-            required: [name, description]
-            properties: {name: {type: string}, description: {type: string}}
+            required: [name, description, physics]
+            properties:
+              name: {type: string}
+              description: {type: string}
+              physics: {enum: [ode, either], description: 'ode: physical sessions only; either: kinematic by default, physical on request'}
     ParamSpec:
       type: object
       additionalProperties: false
@@ -201,8 +216,9 @@ components:
       properties:
         scenario: {type: string, default: fig12}
         object: {type: string, description: an object of the scene (default its default object)}
-        physics: {enum: [ode, none], default: none, description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly'}
+        physics: {enum: [ode, none], description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly. Default: the scenario''s (lift and track ode, fig12 and hold none, as in graspd run); a request that conflicts with the scenario (lift with none) gets 400 conflict naming both.'}
         params: {type: object, additionalProperties: {type: number}}
+        profile: {enum: [graspd, paper], default: graspd, description: 'paper: Eqns (18)-(29) with every departure off (docs/grasp-math.md), applied before params'}
     SessionSummary:
       type: object
       required: [id, scenario, object, physics, t_s, tick, paused, time_scale, clients, age_s, idle_s]
@@ -286,7 +302,7 @@ components:
                 state: {enum: [UNCONFIGURED, INACTIVE, ACTIVE, FAULT]}
                 fault: {enum: [none, estop, stale_state, missed_cycles, read_error, write_error, activate_error, non_finite_command]}
                 hardware: {type: boolean, description: a robot's driver (else the simulation)}
-                trips: {type: integer, minimum: 0, description: watchdog trips, driver errors and e-stops since the start}
+                trips: {type: integer, minimum: 0, description: 'watchdog trips, driver errors and e-stops since the start'}
                 watchdog_bad_cycles: {type: integer, minimum: 0, description: cycles in a row without a fresh state (or with a missed deadline)}
                 state_age_s: {$ref: '#/components/schemas/Num'}
                 limit_hits:

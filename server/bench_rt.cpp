@@ -48,9 +48,7 @@ std::unique_ptr<SessionRunner> paced_session(const std::shared_ptr<const Model>&
   ro.expected_cost_s = paused ? 0.0 : o.tick_cost_s;
   auto runner = std::make_unique<SessionRunner>(model, make_session(*model, setup, 64), ro);
   if (paused) {
-    Command pause;
-    pause.type = CommandType::Pause;
-    runner->post(pause);
+    runner->post(cmd::Pause{});
   }
   return runner;
 }

@@ -40,6 +40,7 @@ enum class EventType {
   SafetyState,      ///< the safety layer changed state; values: SafetyState, SafetyFault (codes)
   WatchdogTrip,     ///< values: SafetyFault code, bad cycles in a row, age of the latest state (s)
   EStop,            ///< the emergency stop; the robot holds, the safety layer is in FAULT
+  ObjectLost,       ///< the object is off the table and out of the hand; values[0]: ObjectLoss code
 };
 const char* event_name(EventType type);
 
@@ -56,8 +57,15 @@ struct ScriptedAction {
   Vec3 vector_m = Vec3::Zero();
 };
 
+struct SessionSetup;
+/// Builds a setup (the scenario part's make_setup): how a Reset to another scenario or with new
+/// parameters remakes the setup without the loop depending on the scenario part.
+using SetupFactory = SessionSetup (*)(const Model& model, const std::string& scenario, const Params& params, int object,
+                                      std::uint64_t seed, double duration_s, bool physics);
+
 /// How a session starts; built by a scenario.
 struct SessionSetup {
+  SetupFactory remake = nullptr;  ///< the factory that made this setup (set by make_setup)
   std::string scenario;
   Params params;
   int object = 0;  ///< index into Model::objects
@@ -115,6 +123,7 @@ struct SessionData {
 
   SessionSetup setup;     ///< to reset to
   Params params;
+  std::uint64_t params_version = 0;  ///< +1 on each change of `params` by a command (set_params, reset)
   double t_s = 0.0;
   std::int64_t tick = 0;
 
@@ -145,6 +154,7 @@ struct SessionData {
   GraspControllerData grasp;                     ///< the grasp controller: phase, closing schedule, hold, grip forces
   Pose palm_T_object_lifted;                     ///< the grasp right after the lift
   bool touched_table_after_lift = false;
+  bool object_lost = false;                      ///< latched: object_lost() said so once (an ObjectLost event)
   double in_hand_drift_m = 0.0;                  ///< carrying: how far the object moved in the hand since the lift (truth)
   bool object_on_table = false;
   std::int64_t vision_frames = 0;    ///< camera frames fused into the estimate

@@ -35,6 +35,7 @@ struct Snapshot {
   double eps_grasp = 0, eps_contact = 0, eps_contact_true = 0;
   std::array<double, 8> eps_components{};  ///< kEvaluationNames order
   double joint_limit_barrier = 0, self_collision_barrier = 0, pad_alignment = 0;
+  double grip_balance = 0, equilibrium = 0, net_wrench_residual = 0;  ///< graspd's terms and the residual (docs/grasp-math.md)
   bool approach_active = false;
   std::vector<double> contact_distance_m;       ///< l_k per pad (the planner's, against the belief)
   std::vector<double> contact_distance_true_m;  ///< per pad, against the true object pose
@@ -64,6 +65,11 @@ struct Snapshot {
   std::array<std::int64_t, kLimitKindCount> limit_hits{};  ///< LimitKind order
   int watchdog_bad_cycles = 0;
   double driver_state_age_s = 0;
+  /// The session's parameters and scenario, as of `params_version` (SessionData::params_version):
+  /// copied only when the version moved, so the server reads them without a copy of its own.
+  std::uint64_t params_version = ~std::uint64_t{0};
+  Params params;
+  std::array<char, 32> scenario{};  ///< NUL-terminated (cut to 31 bytes)
 };
 
 /// A snapshot sized for `model`.

@@ -2,6 +2,8 @@
 // the immutable Model (the defaults of a scene); each session copies it and may change it.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -41,6 +43,18 @@ struct Params {
   double weight_active_2 = 0.1;
   double eval_delta = 1e-6;
   double finger_length_scale_m = 0.04;   ///< L of K = J^T N / L
+  // graspd's departures in the evaluation (docs/grasp-math.md): 0 gives the paper's reconstruction.
+  double eval_friction = 0.5;            ///< mu of the contact map's friction cones (0: frictionless W)
+  double eval_torsion_m = 0.001;         ///< soft-finger torsion of the contact map (moment per newton)
+  double eval_rank_tolerance = 1e-9;     ///< eigenvalues below this times the largest lie outside the span
+  double weight_equilibrium = 10.0;      ///< weight of the net-wrench residual^2 in eps_grasp
+  double analytic_gradient = 1.0;        ///< 1: the analytic gradient of eps_grasp; 0: central differences
+  double surface_jacobian_step_m = 1e-6; ///< step of the nearest-point differences of the analytic gradient
+
+  // Classic quality measures (engine/grasp/quality.hpp).
+  double quality_friction = 0.5;         ///< Coulomb coefficient of the cones
+  double quality_cone_edges = 8;         ///< edges of each cone's pyramid
+  double quality_torsion_m = 0.001;      ///< soft-finger torsional friction (m); 0: hard point contacts
 
   // Virtual object model, Eqn (29).
   double approach_speed_m_s = 0.3;
@@ -125,6 +139,9 @@ struct Params {
   double fig12_jump_m = 0.03;
   double fig12_belief_time_s = 4.0;
   double fig12_belief_shift_m = 0.005;
+
+  // lift: the push's direction (appended; scenario.push_impulse_Ns is its signed magnitude).
+  double scenario_push_direction_deg = 90.0;  ///< in the world xy plane, from +x towards +y (90: +y)
 };
 
 /// Description of one key of Params: `graspd params` prints these, `--set key=value` uses them.
@@ -140,12 +157,38 @@ struct ParamSpec {
 /// All keys, in a stable order.
 std::span<const ParamSpec> param_specs();
 
+/// A parameter resolved once at the boundary (REST, WebSocket, CLI, files): the index of its
+/// spec in param_specs(). Commands carry this id, never the key text.
+enum class ParamId : std::uint16_t {};
+
+/// The part of graspd that owns a parameter and applies a live change of it; from the key's
+/// prefix (sim. and kinematic. to the simulation; planner., approach. and eval. to the planner;
+/// encoder., tactile., vision. and estimator. to the sensors; fig12. and scenario. to the scenario).
+enum class ParamGroup : std::uint8_t { Sim, Planner, World, Control, Grip, Sensors, Disturbance, Scenario };
+inline constexpr int kParamGroupCount = 8;
+const char* param_group_name(ParamGroup group);
+
+/// The id of `key`, or nullopt (a binary search over a sorted index, built once).
+std::optional<ParamId> param_id(std::string_view key);
+/// The spec of a valid id.
+const ParamSpec& param_spec(ParamId id);
+/// The group of a valid id (from its key's prefix).
+ParamGroup param_group(ParamId id);
+/// The current value of a parameter.
+double param_value(const Params& params, ParamId id);
+
 /// The spec of `key`, or nullptr.
 const ParamSpec* find_param(std::string_view key);
+
+/// Why `value` is not valid for `id` (not finite, outside [min, max]), naming the key and the
+/// range; nullopt when it is.
+std::optional<std::string> param_value_problem(ParamId id, double value);
 
 /// Sets `key` to `value`. Throws std::invalid_argument naming the key when it is unknown,
 /// the value is not finite, or it is outside [min, max].
 void set_param(Params& params, std::string_view key, double value);
+/// The same for a resolved id.
+void set_param(Params& params, ParamId id, double value);
 
 /// Parses "key=value" and applies it (same errors, plus a malformed assignment or number).
 void apply_assignment(Params& params, std::string_view assignment);

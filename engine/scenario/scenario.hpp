@@ -2,19 +2,36 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <string>
 
 #include "engine/loop/session.hpp"
 
 namespace graspd::engine {
 
+/// Which worlds a scenario runs in.
+enum class ScenarioPhysics {
+  Either,    ///< kinematic (the hand follows the plan) by default, or physical on request
+  Physical,  ///< only with physics (the ODE world or a robot)
+};
+
 struct ScenarioInfo {
   const char* name;
   const char* description;
+  ScenarioPhysics physics;
 };
 
 std::span<const ScenarioInfo> scenarios();
+/// The scenario `name`, or nullptr.
+const ScenarioInfo* find_scenario(std::string_view name);
+
+/// The one rule for a session's physics (CLI, REST, client): the scenario decides when the
+/// request says nothing (lift, track: physical; fig12, hold: kinematic); a request the scenario
+/// allows is taken. Throws std::invalid_argument naming both for a conflict (lift without
+/// physics) and listing the known scenarios for an unknown name.
+bool session_physics(std::string_view scenario, std::optional<bool> requested_physics);
 
 /// The setup of scenario `name` for the model's object `object` (index). Throws
 /// std::invalid_argument naming an unknown scenario and listing the known ones.
@@ -31,7 +48,8 @@ void run_to_end(const Model& model, SessionData& data);
 /// Convergence and recovery figures computed from a recording and its events.
 struct ConvergenceReport {
   double threshold = 1e-6;
-  double initial_convergence_s = -1;  ///< time from start after which eps_contact stays below (merged), -1: never
+  double initial_convergence_s = -1;  ///< time from start after which eps_contact stays below its threshold, -1: never
+  double approach_merged_s = -1;      ///< time from start when the virtual object merged into the real one, -1: never
   struct Recovery {
     Event event;
     double eps_contact_before = 0, eps_grasp_before = 0;
@@ -70,6 +88,7 @@ struct GraspReport {
     double drift_settle_s = -1;            ///< -1: still moving at the end
     double estimate_error_peak_m = 0, estimate_recovery_s = -1;
     double eps_contact_true_peak = 0, eps_contact_true_recovery_s = -1;
+    double eps_contact_peak = 0, eps_contact_recovery_s = -1;  ///< the planner's (against its distance targets)
     bool held = true;                      ///< the grasp phase stayed held or later
   };
   std::vector<PushRecovery> pushes;
