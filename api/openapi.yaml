@@ -18,6 +18,13 @@ paths:
       summary: Server health
       responses:
         '200': {description: The server is up., content: {application/json: {schema: {$ref: '#/components/schemas/Health'}}}}
+  /ready:
+    get:
+      operationId: ready
+      description: Readiness for a load balancer (Kubernetes readinessProbe) - 503 while a new physical session would be refused (full).
+      responses:
+        '200': {description: A new session fits., content: {application/json: {schema: {type: object, properties: {ready: {type: boolean}, sessions: {type: integer}}}}}}
+        '503': {description: Full; the body says why., content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
   /scenarios:
     get:
       operationId: listScenarios
@@ -51,6 +58,12 @@ paths:
       responses:
         '200': {description: 'The file, typed by its format.', content: {model/obj: {}, model/stl: {}, model/gltf+json: {}, application/octet-stream: {}}}
         '404': {$ref: '#/components/responses/Error'}
+  /schema/commands:
+    get:
+      operationId: commandSchemas
+      description: The JSON Schema of every command, generated from the command structs (engine/loop/commands.hpp); asyncapi.yaml's Command lists the same (a test checks it).
+      responses:
+        '200': {description: One object schema per op., content: {application/json: {schema: {type: object, required: [commands], properties: {commands: {type: array, items: {type: object}}}}}}}
   /sessions:
     get:
       operationId: listSessions
@@ -113,7 +126,12 @@ paths:
     get:
       operationId: exportTelemetry
       summary: Export the recording window
-      description: The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`.
+      description: >-
+        The session's 1 kHz recording window (default the last 60 s), same columns as `graspd run --csv`,
+        streamed in chunks (Transfer-Encoding: chunked) a block of rows at a time: the rows of the window when
+        the request arrived. At most 2 exports run at once (503 with Retry-After beyond). No token is needed:
+        the rows are the telemetry any watcher of the session's WebSocket gets without one, and the cap bounds
+        what exports cost.
       responses:
         '200':
           description: The rows.
@@ -122,6 +140,7 @@ paths:
             application/json: {schema: {$ref: '#/components/schemas/TelemetryExport'}}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '503': {description: 'Two exports are running (code busy); retry after Retry-After seconds.', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
   /sessions/{id}/recordings:
     parameters: [{$ref: '#/components/parameters/SessionId'}]
     get:
@@ -180,7 +199,7 @@ components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
   parameters:
-    SessionId: {name: id, in: path, required: true, schema: {type: string, pattern: '^s[0-9]{1,12}$'}}
+    SessionId: {name: id, in: path, required: true, schema: {type: string, pattern: '^([A-Za-z0-9-]{1,63}-)?s[0-9]{1,12}$'}}
   responses:
     Error:
       description: An error.
@@ -226,7 +245,7 @@ components:
               enum: [bad_request, malformed_json, unknown_op, unknown_field, unknown_param, unknown_object, unknown_topic,
                      unknown_scenario, unknown_session, out_of_range, bad_id, bad_path, not_found, forbidden,
                      forbidden_origin, unauthorized, rate_limited, busy, capacity, too_large, method_not_allowed, internal,
-                     refused]
+                     refused, conflict, unknown_profile, bad_http, uri_too_long, headers_too_large, http_version_not_supported]
             message: {type: string, minLength: 1}
         id: {type: [string, integer]}
         op: {const: error}
@@ -251,8 +270,11 @@ components:
           items:
             type: object
             additionalProperties: false
-            required: [name, description]
-            properties: {name: {type: string}, description: {type: string}}
+            required: [name, description, physics]
+            properties:
+              name: {type: string}
+              description: {type: string}
+              physics: {enum: [ode, either], description: 'ode: physical sessions only; either: kinematic by default, physical on request'}
     ParamSpec:
       type: object
       additionalProperties: false
@@ -277,13 +299,14 @@ components:
       properties:
         scenario: {type: string, default: fig12}
         object: {type: string, description: an object of the scene (default its default object)}
-        physics: {enum: [ode, none], default: none, description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly'}
+        physics: {enum: [ode, none], description: 'ode: the ODE world, sensors and estimator; none: the hand follows the plan exactly. Default: the scenario''s (lift and track ode, fig12 and hold none, as in graspd run); a request that conflicts with the scenario (lift with none) gets 400 conflict naming both.'}
         params: {type: object, additionalProperties: {type: number}}
+        profile: {enum: [graspd, paper], default: graspd, description: 'paper: Eqns (18)-(29) with every departure off (docs/grasp-math.md), applied before params'}
     SessionSummary:
       type: object
       required: [id, scenario, object, physics, t_s, tick, paused, time_scale, clients, age_s, idle_s]
       properties:
-        id: {type: string, pattern: '^s[0-9]+$'}
+        id: {type: string, pattern: '^([A-Za-z0-9-]{1,63}-)?s[0-9]+$', description: 'with serve --instance NAME: NAME-s<number>'}
         scenario: {type: string}
         object: {type: string}
         physics: {enum: [ode, none]}

@@ -12,13 +12,14 @@ function(graspd_engine_part name)
   target_link_libraries(graspd_${name} PUBLIC Eigen3::Eigen ${P_DEPS} PRIVATE ${P_PRIVATE_LIBS})
 endfunction()
 
-graspd_engine_part(geometry PRIVATE_LIBS PkgConfig::ASSIMP ${QHULL_R})
-target_include_directories(graspd_geometry PRIVATE ${QHULL_INCLUDE})
+graspd_engine_part(geometry PRIVATE_LIBS PkgConfig::ASSIMP ${QHULL_R} ${HACD_LIB})
+target_include_directories(graspd_geometry PRIVATE ${QHULL_INCLUDE} ${HACD_INCLUDE})
 graspd_engine_part(model DEPS graspd_geometry nlohmann_json::nlohmann_json PRIVATE_LIBS PkgConfig::URDFDOM)
 target_compile_definitions(graspd_model PRIVATE GRASPD_DEFAULT_ASSET_DIR="${GRASPD_ASSET_DIR}")
 graspd_engine_part(kinematics DEPS graspd_model)
 graspd_engine_part(world DEPS graspd_kinematics PRIVATE_LIBS PkgConfig::ODE)
-graspd_engine_part(grasp DEPS graspd_kinematics)
+graspd_engine_part(grasp DEPS graspd_kinematics PRIVATE_LIBS ${QHULL_R})
+target_include_directories(graspd_grasp PRIVATE ${QHULL_INCLUDE})
 graspd_engine_part(control DEPS graspd_kinematics)
 graspd_engine_part(sensors DEPS graspd_grasp)
 # Drivers: the interface, the simulation driver and the plugin loader (Boost.DLL, header-only
@@ -33,10 +34,13 @@ graspd_engine_part(safety DEPS graspd_driver)
 graspd_engine_part(controller DEPS graspd_grasp graspd_sensors)
 graspd_engine_part(loop DEPS graspd_grasp graspd_control graspd_controller graspd_sensors graspd_world graspd_safety)
 graspd_engine_part(scenario DEPS graspd_loop)
-# The loop's runner owns a thread; its reset command builds setups with the scenario part (a
-# cycle of two static libraries, which CMake links by repeating them).
+# Studies (grid expansion, shards, the results table): parameters only, and yaml-cpp for the files.
+find_package(yaml-cpp REQUIRED)
+graspd_engine_part(study DEPS graspd_model nlohmann_json::nlohmann_json PRIVATE_LIBS yaml-cpp)
+# The loop's runner owns a thread. A reset to another scenario remakes the setup through the
+# factory the setup carries (SessionSetup::remake), so the loop does not link the scenario part.
 find_package(Threads REQUIRED)
-target_link_libraries(graspd_loop PUBLIC Threads::Threads graspd_scenario)
+target_link_libraries(graspd_loop PUBLIC Threads::Threads nlohmann_json::nlohmann_json)
 # Recordings: the MCAP writer and reader (zstd-compressed chunks, Debian's libzstd) and a
 # session's channels in it.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)

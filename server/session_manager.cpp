@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -55,15 +56,28 @@ ServerSession::ServerSession(std::string id_, std::shared_ptr<const Model> model
       created(std::chrono::steady_clock::now()),
       event_log_size_(options.event_log_size),
       latest_(make_snapshot(*model)),
-      params_(data->params),
-      setup_params_(data->setup.params),
-      scenario_now_(data->setup.scenario),
       last_activity_ns_(now_ns()) {
+  fill_snapshot(*model, *data, latest_);
+  command_context_.model = model.get();
+  command_context_.object_name = object_name;
+  command_context_.physical = physics;
+  command_context_.hardware = hardware;
+  command_context_.check_scenario = [physical = physics](std::string_view name) -> std::optional<CommandProblem> {
+    try {
+      session_physics(name, physical);
+    } catch (const std::invalid_argument& e) {
+      if (!find_scenario(name)) return CommandProblem{"unknown_scenario", e.what()};
+      return CommandProblem{"conflict", std::string(e.what()) + " (a session's physics is fixed when it is created)"};
+    }
+    return std::nullopt;
+  };
   const auto rows = static_cast<std::size_t>(std::ceil(options.recording_window_s / data->params.dt_s));
   window_ = Recording(data->recording.columns(), std::max<std::size_t>(rows, 16));
   row_.resize(window_.column_count());
   RunnerOptions ro;
   ro.realtime = options.realtime;
+  ro.pool = options.pool;
+  ro.expected_cost_s = physics ? options.physics_tick_cost_s : options.kinematic_tick_cost_s;
   runner_ = std::make_unique<SessionRunner>(model, std::move(data), ro);
   runner_->start();
 }
@@ -75,8 +89,7 @@ ServerSession::~ServerSession() {
 
 void ServerSession::attach_recorder(std::shared_ptr<Recorder> recorder) {
   std::lock_guard lock(mu_);
-  recorder_ = std::move(recorder);
-  recorder_->push_params(0.0, params_, "initial");
+  recorder_ = std::move(recorder);  // its first params record is written by pump ("initial")
 }
 
 std::shared_ptr<Recorder> ServerSession::recorder() {
@@ -101,29 +114,53 @@ SafetyRecord safety_record(const Snapshot& s) {
 }  // namespace
 
 bool ServerSession::post(const Command& c) {
-  if (!runner_->post(c)) return false;
-  std::lock_guard lock(mu_);
-  if (c.type == CommandType::SetParams) {
-    for (std::uint32_t i = 0; i < c.param_count; ++i) set_param(params_, fixed_view(c.params[i].key), c.params[i].value);
-    if (recorder_) recorder_->push_params(latest_.t_s, params_, "set_params");
-  } else if (c.type == CommandType::Reset) {
-    for (std::uint32_t i = 0; i < c.param_count; ++i)
-      set_param(setup_params_, fixed_view(c.params[i].key), c.params[i].value);
-    params_ = setup_params_;
-    if (!fixed_view(c.scenario).empty()) scenario_now_ = std::string(fixed_view(c.scenario));
-    if (recorder_) recorder_->push_params(0.0, params_, "reset");
+  const bool changes_params = std::holds_alternative<cmd::SetParams>(c) || std::holds_alternative<cmd::Reset>(c);
+  // Counted before the push, so that a reader never waits for fewer changes than the loop applies.
+  if (changes_params) params_changes_posted_.fetch_add(1);
+  if (runner_->post(c)) {
+    if (changes_params) {
+      std::lock_guard lock(mu_);  // the recording names each change when the loop has applied it (pump)
+      if (recorder_ && pending_params_reasons_.size() < 64)
+        pending_params_reasons_.push_back(std::holds_alternative<cmd::Reset>(c) ? "reset" : "set_params");
+    }
+    return true;
   }
-  return true;
+  if (changes_params) params_changes_posted_.fetch_sub(1);
+  return false;
+}
+
+std::variant<json, ApiError> ServerSession::submit(const json& message) {
+  auto parsed = parse_command(message, command_context_);
+  if (auto* problem = std::get_if<CommandProblem>(&parsed)) return ApiError{problem->code, problem->message};
+  const Command& c = std::get<Command>(parsed);
+  if (!post(c)) return ApiError{"busy", "the session's command mailbox is full; retry shortly"};
+  touch();
+  json ack = {{"op", "ack"}, {"command", command_name(c)}};
+  if (message.contains("id")) ack["id"] = message["id"];  // a string or an integer (parse_command checked)
+  return ack;
+}
+
+void ServerSession::await_params_locked(std::unique_lock<std::mutex>& lock) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(50);
+  for (;;) {
+    if (runner_->snapshots().update()) latest_ = runner_->snapshots().front();
+    if (latest_.params_version >= params_changes_posted_.load() || std::chrono::steady_clock::now() > deadline) return;
+    lock.unlock();
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    lock.lock();
+  }
 }
 
 std::string ServerSession::current_scenario() {
-  std::lock_guard lock(mu_);
-  return scenario_now_;
+  std::unique_lock lock(mu_);
+  await_params_locked(lock);
+  return std::string(latest_.scenario.data());
 }
 
 Params ServerSession::params() {
-  std::lock_guard lock(mu_);
-  return params_;
+  std::unique_lock lock(mu_);
+  await_params_locked(lock);
+  return latest_.params;
 }
 
 std::vector<std::pair<std::uint64_t, Event>> ServerSession::pump() {
@@ -142,6 +179,7 @@ std::vector<std::pair<std::uint64_t, Event>> ServerSession::pump() {
     if (recorder_) recorder_->push_event(e, event_seq_);
   }
   if (runner_->snapshots().update()) latest_ = runner_->snapshots().front();
+  if (recorder_) record_params_locked();
   if (recorder_) {
     // The safety state on every change of state, fault or trips, and once a second with its counters.
     const SafetyRecord now = safety_record(latest_);
@@ -153,6 +191,22 @@ std::vector<std::pair<std::uint64_t, Event>> ServerSession::pump() {
     }
   }
   return fresh;
+}
+
+void ServerSession::record_params_locked() {
+  constexpr std::uint64_t kNone = ~std::uint64_t{0};
+  if (latest_.params_version == kNone || latest_.params_version == recorded_params_version_) return;
+  std::string reason = "initial";
+  if (recorded_params_version_ != kNone) {
+    reason = "changed";
+    // One name per change the loop applied since the last record; the last one names the record.
+    for (std::uint64_t v = recorded_params_version_; v < latest_.params_version && !pending_params_reasons_.empty(); ++v) {
+      reason = pending_params_reasons_.front();
+      pending_params_reasons_.pop_front();
+    }
+  }
+  recorder_->push_params(latest_.t_s, latest_.params, std::move(reason));
+  recorded_params_version_ = latest_.params_version;
 }
 
 Snapshot ServerSession::latest() {
@@ -179,9 +233,8 @@ json ServerSession::summary() {
           {"idle_s", idle_s()}};
 }
 
-json ServerSession::inspect() {
+std::string ServerSession::inspect() {
   json j = summary();
-  j["snapshot"] = snapshot_json(*model, latest());
   json p = json::object();
   const Params values = params();
   for (const ParamSpec& spec : param_specs()) p[spec.key] = values.*(spec.member);
@@ -199,7 +252,7 @@ json ServerSession::inspect() {
   j["rows_dropped"] = runner_->rows_dropped();
   j["events_dropped"] = runner_->events_dropped();
   j["recent_events"] = recent_events(50);
-  return j;
+  return with_raw_member(j, "snapshot", snapshot_text(latest()));
 }
 
 std::string ServerSession::export_csv(double from_s, double to_s) {
@@ -223,6 +276,28 @@ json ServerSession::export_json(double from_s, double to_s) {
     rows.push_back(std::move(row));
   }
   return {{"columns", window_.columns()}, {"rows", rows}};
+}
+
+std::pair<std::uint64_t, std::uint64_t> ServerSession::recording_span() {
+  std::lock_guard lock(mu_);
+  return {window_.total_rows() - window_.size(), window_.total_rows()};
+}
+
+std::size_t ServerSession::copy_recording_rows(std::uint64_t& next_row, std::uint64_t max_rows, std::vector<double>& out) {
+  pump();
+  std::lock_guard lock(mu_);
+  const std::uint64_t oldest = window_.total_rows() - window_.size();
+  if (next_row < oldest) next_row = oldest;
+  const std::uint64_t available = window_.total_rows() - next_row;
+  const auto n = static_cast<std::size_t>(std::min(max_rows, available));
+  const std::size_t cols = window_.column_count();
+  out.resize(n * cols);
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto v = window_.row(static_cast<std::size_t>(next_row - oldest) + r);
+    std::copy(v.begin(), v.end(), out.begin() + static_cast<std::ptrdiff_t>(r * cols));
+  }
+  next_row += n;
+  return n;
 }
 
 json ServerSession::history(double seconds, std::size_t every) {
@@ -290,7 +365,16 @@ std::vector<std::shared_ptr<WsSession>> ServerSession::clients() {
 std::size_t ServerSession::client_count() { return clients().size(); }
 
 SessionManager::SessionManager(std::shared_ptr<const Model> model, ManagerOptions options)
-    : model_(std::move(model)), options_(options) {
+    : model_(std::move(model)), options_(std::move(options)) {
+  if (!options_.pool) {
+    PoolOptions po;
+    po.workers = options_.workers;
+    po.period_s = 1.0 / options_.loop_rate_hz;
+    po.realtime = options_.realtime;
+    // serve --no-measured-admission: a worker takes any number of tasks (up to max_tasks_per_worker).
+    po.max_busy_share = options_.measured_admission ? options_.max_cpu_load : std::numeric_limits<double>::infinity();
+    options_.pool = std::make_shared<LoopPool>(po);
+  }
   if (!options_.recordings.data_dir.empty()) recordings_ = std::make_unique<RecordingStore>(options_.recordings);
 }
 
@@ -302,50 +386,8 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
   if (object_index < 0) throw std::invalid_argument("object '" + object + "' does not exist in the scene");
   {
     std::lock_guard lock(mu_);
-    if (sessions_.size() >= options_.max_sessions)
-      throw AdmissionError("the server runs " + std::to_string(sessions_.size()) + " sessions, the maximum (--max-sessions " +
-                           std::to_string(options_.max_sessions) + "); delete one first");
-    if (options_.capacity_sessions > 0 && sessions_.size() >= options_.capacity_sessions)
-      throw AdmissionError("the machine cannot run another session in real time: it holds " +
-                           std::to_string(options_.capacity_sessions) +
-                           " paced sessions with < 0.2% missed ticks (graspd bench-rt --find-max)");
-    // Measured capacity: the loops' CPU share (each loop thread's measured CPU time over its wall
-    // time, or the startup step cost until it has run 0.2 s; CPU time, not the step's wall time,
-    // which also counts the time other processes held the core) and their missed ticks.
-    const double cores = std::max(1u, std::thread::hardware_concurrency());
-    const double startup_cost = physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s;
-    double load = 0, worst_miss = 0, cost = startup_cost;
-    std::string worst;
-    for (const auto& [id, s] : sessions_) {
-      const LoopTiming t = s->loop_timing();
-      const double share = s->loop_cpu_share();
-      const double own = share > 0 ? share / options_.loop_rate_hz
-                                   : std::max(s->tick_cost_mean_s(), s->physics ? options_.physics_tick_cost_s
-                                                                                : options_.kinematic_tick_cost_s);
-      if (startup_cost <= 0) cost = std::max(cost, own);
-      load += own * options_.loop_rate_hz;
-      if (t.ticks >= 2000) {
-        const double miss = static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks);
-        if (miss > worst_miss) worst_miss = miss, worst = id;
-      }
-    }
-    const double new_load = (load + cost * options_.loop_rate_hz) / cores;
-    if (!sessions_.empty() && new_load > options_.max_cpu_load) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the machine cannot run another session in real time: the loops would take %.0f%% of %g cores "
-                    "(limit %.0f%%)",
-                    new_load * 100, cores, options_.max_cpu_load * 100);
-      throw AdmissionError(buf);
-    }
-    if (worst_miss > 0.02) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the machine cannot run another session in real time: session %s already misses %.1f%% of its "
-                    "1 kHz ticks",
-                    worst.c_str(), worst_miss * 100);
-      throw AdmissionError(buf);
-    }
+    const std::string why = refusal_locked(physics);
+    if (!why.empty()) throw AdmissionError(why);
   }
   const SessionSetup setup = make_setup(*model_, scenario, params, object_index, 1, 3600.0, physics);
   std::unique_ptr<SessionData> data;
@@ -367,6 +409,7 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
   std::lock_guard lock(mu_);
   std::string id = std::to_string(next_id_++);
   id.insert(0, 1, 's');
+  if (!options_.instance.empty()) id.insert(0, options_.instance + "-");
   auto session = std::make_shared<ServerSession>(id, model_, std::move(data), options_);
   if (recordings_) {
     SessionMcapInfo info;
@@ -382,6 +425,54 @@ std::shared_ptr<ServerSession> SessionManager::create(const std::string& scenari
   }
   sessions_[id] = session;
   return session;
+}
+
+std::string SessionManager::refusal(bool physics) {
+  std::lock_guard lock(mu_);
+  return refusal_locked(physics);
+}
+
+std::string SessionManager::refusal_locked(bool physics) {
+  if (sessions_.size() >= options_.max_sessions)
+    return "the server runs " + std::to_string(sessions_.size()) + " sessions, the maximum (--max-sessions " +
+           std::to_string(options_.max_sessions) + "); delete one first";
+  if (options_.capacity_sessions > 0 && sessions_.size() >= options_.capacity_sessions)
+    return "the machine cannot run another session in real time: it holds " + std::to_string(options_.capacity_sessions) +
+           " paced sessions (graspd bench-rt --find-max)";
+  // Measured capacity: the loop workers' busy share (each worker thread's CPU time over its wall
+  // time, plus the startup step cost of sessions it has not measured yet; CPU time, not wall
+  // time, which also counts the time other processes held the core), and the missed ticks.
+  double cost = physics ? options_.physics_tick_cost_s : options_.kinematic_tick_cost_s;
+  double worst_miss = 0;
+  std::string worst;
+  for (const auto& [id, s] : sessions_) {
+    if (cost <= 0) cost = std::max(cost, s->tick_cost_mean_s());
+    const LoopTiming t = s->loop_timing();
+    if (t.ticks >= 2000) {
+      const double miss = static_cast<double>(t.missed_ticks) / static_cast<double>(t.ticks);
+      if (miss > worst_miss) worst_miss = miss, worst = id;
+    }
+  }
+  char buf[320];
+  if (!options_.measured_admission) return "";  // only --max-sessions and --capacity limit
+  if (!sessions_.empty() && options_.pool->place(cost) < 0) {
+    std::string shares;
+    for (const WorkerFigures& w : options_.pool->figures())
+      shares += (shares.empty() ? "" : ", ") + std::to_string(static_cast<int>(std::lround(w.expected_share * 100))) + "%";
+    std::snprintf(buf, sizeof buf,
+                  "the machine cannot run another session in real time: every loop worker would be over %.0f%% busy "
+                  "(now %s; a session takes %.0f us a tick)",
+                  options_.max_cpu_load * 100, shares.c_str(), cost * 1e6);
+    return buf;
+  }
+  if (worst_miss > 0.02) {
+    std::snprintf(buf, sizeof buf,
+                  "the machine cannot run another session in real time: session %s already misses %.1f%% of its "
+                  "1 kHz ticks",
+                  worst.c_str(), worst_miss * 100);
+    return buf;
+  }
+  return "";
 }
 
 std::shared_ptr<ServerSession> SessionManager::find(const std::string& id) {
@@ -445,9 +536,10 @@ void configure_admission(const Model& model, const std::string& capacity_file, M
       throw std::runtime_error(capacity_file + ": no max_sessions (write it with graspd bench-rt --find-max --json)");
     options.capacity_sessions = j["max_sessions"].get<std::size_t>();
   }
-  const double cores = std::max(1u, std::thread::hardware_concurrency());
-  std::printf("graspd serve: admission: step %.1f us (physics lift), %.1f us (kinematic), %g cores at most %.0f%% busy",
-              options.physics_tick_cost_s * 1e6, options.kinematic_tick_cost_s * 1e6, cores, options.max_cpu_load * 100);
+  const double workers = options.workers > 0 ? static_cast<double>(options.workers)
+                                             : std::max(1u, std::thread::hardware_concurrency());
+  std::printf("graspd serve: admission: step %.1f us (physics lift), %.1f us (kinematic), %g loop workers each at most %.0f%% busy",
+              options.physics_tick_cost_s * 1e6, options.kinematic_tick_cost_s * 1e6, workers, options.max_cpu_load * 100);
   if (options.capacity_sessions > 0) std::printf(", at most %zu paced sessions (%s)", options.capacity_sessions, capacity_file.c_str());
   std::printf("\n");
   std::fflush(stdout);

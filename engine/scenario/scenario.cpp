@@ -1,5 +1,7 @@
 #include "engine/scenario/scenario.hpp"
 
+#include "engine/grasp/quality.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,22 +13,58 @@ namespace {
 constexpr std::array kScenarios = {
     ScenarioInfo{"fig12",
                  "the paper's Fig. 12: approach from >= 20 cm through the virtual object, the object jumps 3 cm "
-                 "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s"},
+                 "sideways at 2 s, a new estimate shifts the believed pose by 5 mm at 4 s",
+                 ScenarioPhysics::Either},
     ScenarioInfo{"lift",
                  "physics: the object rests on the table, the hand approaches from >= 20 cm through the virtual object, "
-                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s"},
+                 "grasps, lifts it 10 cm and holds it; a push impulse hits the held object at 3.5 s",
+                 ScenarioPhysics::Physical},
     ScenarioInfo{"track",
                  "physics: the hand grasps the object on the table, then the drag spring pulls it along a circle "
-                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp"},
-    ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens"},
+                 "(radius 5 cm, 0.1 m/s) while the hand keeps its grasp",
+                 ScenarioPhysics::Physical},
+    ScenarioInfo{"hold", "the hand starts around the object and keeps its grasp; nothing happens", ScenarioPhysics::Either},
 };
 
 /// Offset of the hand's grasp centre from the object at the start of an approach.
 const Vec3 kApproachOffset_m{-0.15, 0.0, 0.20};
 
+/// The lift's push (N s): the signed impulse along scenario.push_direction_deg in the xy plane;
+/// exact on the axes, so that the default (90 deg) gives (0, impulse, 0) to the last bit.
+Vec3 push_impulse_Ns(const Params& p) {
+  const double quarter_turns = p.scenario_push_direction_deg / 90.0;
+  if (quarter_turns == std::round(quarter_turns)) {
+    const int q = ((static_cast<int>(quarter_turns) % 4) + 4) % 4;
+    constexpr double kCos[4] = {1, 0, -1, 0}, kSin[4] = {0, 1, 0, -1};
+    return Vec3(p.scenario_push_impulse_Ns * kCos[q], p.scenario_push_impulse_Ns * kSin[q], 0.0);
+  }
+  const double a = p.scenario_push_direction_deg * M_PI / 180.0;
+  return Vec3(p.scenario_push_impulse_Ns * std::cos(a), p.scenario_push_impulse_Ns * std::sin(a), 0.0);
+}
+
 }  // namespace
 
 std::span<const ScenarioInfo> scenarios() { return kScenarios; }
+
+const ScenarioInfo* find_scenario(std::string_view name) {
+  for (const ScenarioInfo& s : kScenarios)
+    if (name == s.name) return &s;
+  return nullptr;
+}
+
+bool session_physics(std::string_view scenario, std::optional<bool> requested) {
+  const ScenarioInfo* info = find_scenario(scenario);
+  if (info == nullptr) {
+    std::string known;
+    for (const ScenarioInfo& s : kScenarios) known += (known.empty() ? "" : ", ") + std::string(s.name);
+    throw std::invalid_argument("unknown scenario '" + std::string(scenario) + "' (known: " + known + ")");
+  }
+  const bool physical_only = info->physics == ScenarioPhysics::Physical;
+  if (!requested) return physical_only;
+  if (physical_only && !*requested)
+    throw std::invalid_argument("scenario '" + std::string(scenario) + "' needs physics ode, and physics none was requested");
+  return *requested;
+}
 
 Pose palm_pose_for_grasp_centre(const Model& model, const Vec3& grasp_centre_world_m) {
   Pose palm;
@@ -40,6 +78,7 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
   if (object < 0 || object >= static_cast<int>(model.objects.size()))
     throw std::invalid_argument("object index out of range");
   SessionSetup s;
+  s.remake = &make_setup;
   s.scenario = name;
   s.params = params;
   s.object = object;
@@ -76,7 +115,7 @@ SessionSetup make_setup(const Model& model, const std::string& name, const Param
       s.hooks.held_motion.displacement_m = Vec3(0.0, 0.0, params.scenario_lift_height_m);
       s.hooks.held_motion.duration_s = params.scenario_lift_duration_s;
       if (params.scenario_push_impulse_Ns != 0.0)
-        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, Vec3(0.0, params.scenario_push_impulse_Ns, 0.0)});
+        s.script.push_back({params.scenario_push_time_s, EventType::PushApplied, push_impulse_Ns(params)});
     } else {
       // Track: once held, the drag spring pulls the object along a horizontal circle.
       s.hooks.drag_path.radius_m = params.scenario_track_radius_m;
@@ -127,8 +166,12 @@ ConvergenceReport convergence_report(const SessionData& data, double threshold) 
   };
   const double end_s = rec.at(n - 1, t_col) + 1e-9;
   const double first_end = disturbances.empty() ? end_s : disturbances.front()->t_s;
-  const double first = settle_time(rec.at(0, t_col), first_end, true);
+  // The first time eps_contact stays below its threshold (the hand may converge on the virtual
+  // object before it merges: that counts), and, apart, when the approach merged.
+  const double first = settle_time(rec.at(0, t_col), first_end, false);
   report.initial_convergence_s = first < 0 ? -1 : first - rec.at(0, t_col);
+  for (std::size_t r = 0; r < n && report.approach_merged_s < 0; ++r)
+    if (rec.at(r, a_col) == 0.0) report.approach_merged_s = rec.at(r, t_col) - rec.at(0, t_col);
 
   for (std::size_t i = 0; i < disturbances.size(); ++i) {
     const Event& e = *disturbances[i];
@@ -200,11 +243,11 @@ bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const
   const Recording& rec = data.recording;
   const std::size_t n = rec.size();
   const int t_col = rec.column("t"), phase_col = rec.column("phase"), drift_col = rec.column("in_hand_drift_m"),
-            est_col = rec.column("est_error_m"), ct_col = rec.column("eps_contact_true");
+            est_col = rec.column("est_error_m"), ct_col = rec.column("eps_contact_true"), c_col = rec.column("eps_contact");
   p.t_s = e.t_s;
   p.impulse_Ns = Vec3(e.values[0], e.values[1], e.values[2]);
   const double drift_end = rec.at(n - 1, drift_col);
-  double drift_last_out = -1, est_last_out = -1, ct_last_out = -1;
+  double drift_last_out = -1, est_last_out = -1, ct_last_out = -1, c_last_out = -1;
   bool seen = false;
   p.held = true;
   for (std::size_t r = 0; r < n; ++r) {
@@ -221,6 +264,8 @@ bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const
     if (std::abs(drift - drift_end) > criteria.drift_settle_m) drift_last_out = t;
     if (est > criteria.estimate_tolerance_m) est_last_out = t;
     if (ct > criteria.eps_contact_threshold) ct_last_out = t;
+    p.eps_contact_peak = std::max(p.eps_contact_peak, rec.at(r, c_col));
+    if (rec.at(r, c_col) > criteria.eps_contact_threshold) c_last_out = t;
     if (static_cast<int>(rec.at(r, phase_col)) < static_cast<int>(GraspPhase::Held)) p.held = false;
   }
   if (!seen) return false;
@@ -229,6 +274,7 @@ bool push_recovery(const SessionData& data, const GraspCriteria& criteria, const
   p.drift_settle_s = settle(drift_last_out);
   p.estimate_recovery_s = settle(est_last_out);
   p.eps_contact_true_recovery_s = settle(ct_last_out);
+  p.eps_contact_recovery_s = settle(c_last_out);
   return true;
 }
 
@@ -283,6 +329,7 @@ json convergence_json(const SessionData& data, bool& success) {
   json conv;
   conv["threshold"] = report.threshold;
   conv["initial_s"] = time_or_null(report.initial_convergence_s);
+  conv["approach_merged_s"] = time_or_null(report.approach_merged_s);
   json recoveries = json::array();
   success = report.initial_convergence_s >= 0 && report.initial_convergence_s <= 1.5;
   for (const auto& r : report.recoveries) {
@@ -300,6 +347,25 @@ json convergence_json(const SessionData& data, bool& success) {
   return conv;
 }
 
+/// The classic quality measures of the final grasp (docs/grasp-math.md section 6): the planner's
+/// contacts against what it grasps, and the true contacts against the true object.
+json quality_json(const Model& model, const SessionData& data) {
+  const Params& p = data.params;
+  const FrictionModel friction{p.quality_friction, static_cast<int>(p.quality_cone_edges), p.quality_torsion_m};
+  const double rho = model.objects[static_cast<std::size_t>(data.setup.object)].rho_m;
+  auto figures = [](const GraspQuality& q) {
+    return json{{"epsilon_l1", q.epsilon_l1},   {"epsilon_linf", q.epsilon_linf}, {"volume", q.volume},
+                {"force_closure", q.force_closure}, {"net_wrench_residual", q.net_wrench_residual},
+                {"wrench_rank", q.wrench_rank}};
+  };
+  json j = figures(grasp_quality(data.planner.contacts, data.grasp_target.translation_m, rho, friction));
+  j["true"] = figures(grasp_quality(data.truth_contacts, data.world_T_object_true.translation_m, rho, friction));
+  j["friction"] = p.quality_friction;
+  j["cone_edges"] = friction.cone_edges;
+  j["torsion_m"] = p.quality_torsion_m;
+  return j;
+}
+
 json push_json(const GraspReport::PushRecovery& r) {
   return {{"t", r.t_s},
           {"impulse_Ns", {r.impulse_Ns.x(), r.impulse_Ns.y(), r.impulse_Ns.z()}},
@@ -310,6 +376,8 @@ json push_json(const GraspReport::PushRecovery& r) {
           {"estimate_recovery_s", time_or_null(r.estimate_recovery_s)},
           {"eps_contact_true_peak", r.eps_contact_true_peak},
           {"eps_contact_true_recovery_s", time_or_null(r.eps_contact_true_recovery_s)},
+          {"eps_contact_peak", r.eps_contact_peak},
+          {"eps_contact_recovery_s", time_or_null(r.eps_contact_recovery_s)},
           {"held", r.held}};
 }
 
@@ -361,6 +429,7 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     events.push_back({{"t", e.t_s}, {"type", event_name(e.type)}, {"values", e.values}});
   j["events"] = events;
   j["events_dropped"] = data.events_dropped;
+  j["quality"] = quality_json(model, data);
   bool success = false;
   j["convergence"] = convergence_json(data, success);
   if (data.setup.physics) {
@@ -368,7 +437,9 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     j["grasp"] = grasp_json(data, g);
     success = g.success;
   }
-  j["success"] = success;
+  // A lost object, or a summary that lost events, is no success.
+  j["object_lost"] = data.object_lost;
+  j["success"] = success && !data.object_lost && data.events_dropped == 0;
   json timing = json::object();
   for (int s = 0; s < kStageCount; ++s)
     timing[stage_name(s)] = data.tick > 0 ? data.timing.total_s[s] / static_cast<double>(data.tick) * 1e6 : 0.0;

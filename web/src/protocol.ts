@@ -366,7 +366,7 @@ export const commands = {
 
 // --- session id, URLs -----------------------------------------------------------------------
 
-const sessionIdPattern = /^s[0-9]{1,12}$/;
+const sessionIdPattern = /^([A-Za-z0-9-]{1,63}-)?s[0-9]{1,12}$/;  // serve --instance NAME: NAME-s3
 
 /// The session id named by the page's query (`?session=s3`), or null when absent or malformed.
 export function sessionIdFromSearch(search: string): string | null {
@@ -477,6 +477,8 @@ export function describeEvent(e: EventMessage, pads: ScenePad[] = []): string {
       return `${e.type} ${pads[v[0]]?.name ?? `pad ${v[0]}`}`;
     case 'push_applied':
       return `scenario push ${mag(v)} N s`;
+    case 'object_lost':
+      return 'object lost: it is neither in the hand nor on the table (reset brings it back)';
     default:
       return e.type.replace(/_/g, ' ');
   }
