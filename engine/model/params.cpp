@@ -86,6 +86,8 @@ const std::array kSpecs = {
     ParamSpec{"quality.cone_edges", &Params::quality_cone_edges, "1", 3, 32, "edges of each friction cone's pyramid"},
     ParamSpec{"quality.torsion_m", &Params::quality_torsion_m, "m", 0.0, 0.1,
               "soft-finger torsional friction of the quality measures (moment per newton; 0: hard point contacts)"},
+    ParamSpec{"quality.linf", &Params::quality_linf, "1", 0.0, 1.0,
+              "1: also the L-infinity epsilon of the summary (a 6-d Minkowski sum of the cones: seconds per grasp)"},
     ParamSpec{"approach.speed_m_s", &Params::approach_speed_m_s, "m/s", 1e-3, 5.0,
               "mean speed of the virtual object towards the real one"},
     ParamSpec{"approach.min_duration_s", &Params::approach_min_duration_s, "s", 0.0, 60.0,

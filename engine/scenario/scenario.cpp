@@ -351,10 +351,13 @@ json convergence_json(const SessionData& data, bool& success) {
 /// contacts against what it grasps, and the true contacts against the true object.
 json quality_json(const Model& model, const SessionData& data) {
   const Params& p = data.params;
-  const FrictionModel friction{p.quality_friction, static_cast<int>(p.quality_cone_edges), p.quality_torsion_m};
+  const FrictionModel friction{p.quality_friction, static_cast<int>(p.quality_cone_edges), p.quality_torsion_m,
+                               p.quality_linf > 0.5};
   const double rho = model.objects[static_cast<std::size_t>(data.setup.object)].rho_m;
-  auto figures = [](const GraspQuality& q) {
-    return json{{"epsilon_l1", q.epsilon_l1},   {"epsilon_linf", q.epsilon_linf}, {"volume", q.volume},
+  auto figures = [&friction](const GraspQuality& q) {
+    // The L-infinity epsilon only when asked for (quality.linf): null, not 0, when not computed.
+    const json linf = friction.linf ? json(q.epsilon_linf) : json(nullptr);
+    return json{{"epsilon_l1", q.epsilon_l1},   {"epsilon_linf", linf}, {"volume", q.volume},
                 {"force_closure", q.force_closure}, {"net_wrench_residual", q.net_wrench_residual},
                 {"wrench_rank", q.wrench_rank}};
   };
