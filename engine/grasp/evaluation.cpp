@@ -1,6 +1,8 @@
 #include "engine/grasp/evaluation.hpp"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 #include <cmath>
 
 namespace graspd::engine {
@@ -45,11 +47,12 @@ Spectrum spectrum(const Values& lambda, const Vectors& V, Eigen::Index first, do
   if (D != nullptr && n > 0) {
     D->setIdentity();
     *D *= w.a2 / m_c;
-    *D += w.a1 * V.col(n - 1) * V.col(n - 1).transpose();
-    if (n > first) *D -= w.b1 * s.inv_sr_sq * s.inv_sr_sq * V.col(first) * V.col(first).transpose();
+    // Outer products written in place (noalias): no temporary, so no allocation in the tick.
+    D->noalias() += w.a1 * V.col(n - 1) * V.col(n - 1).transpose();
+    if (n > first) D->noalias() -= (w.b1 * s.inv_sr_sq * s.inv_sr_sq) * V.col(first) * V.col(first).transpose();
     for (Eigen::Index i = first; i < n; ++i) {
       const double inv = 1.0 / (std::max(lambda[i], 0.0) + delta);
-      *D -= (w.b2 / m_c) * inv * inv * V.col(i) * V.col(i).transpose();
+      D->noalias() -= ((w.b2 / m_c) * inv * inv) * V.col(i) * V.col(i).transpose();
     }
   }
   return s;
@@ -191,9 +194,12 @@ void resize_evaluation(const Model& model, EvaluationWorkspace& ws) {
   ws.W.setZero(6, m_c);
   ws.K.setZero(m_theta, m_c);
   const int rk = std::min(m_theta, m_c);
+  if (rk > kMaxGramK)
+    throw std::invalid_argument("the hand has " + std::to_string(m_theta) + " finger joints and " + std::to_string(m_c) +
+                                " pads: the evaluation handles at most " + std::to_string(kMaxGramK) + " of the smaller");
   ws.gram_K.setZero(rk, rk);
   ws.lambda_K.setZero(rk);
-  ws.eig_K = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(rk);
+  ws.eig_K = Eigen::SelfAdjointEigenSolver<GramK>(rk);
   ws.grad_K.setZero(m_theta, m_c);
   ws.normal_wrench.setZero(6, std::min(m_c, kMaxMinNormPoints));
   ws.equilibrium_weights.setZero(std::min(m_c, kMaxMinNormPoints));
@@ -252,7 +258,7 @@ Evaluation evaluate(const Model& model, const Params& params, const ContactState
   // Passive and active: K = J^T N / L (damped: a finger that cannot press its pad is a real flaw).
   k_gram(ws);
   const SpectralWeights kw{p.weight_passive_1, p.weight_passive_2, p.weight_active_1, p.weight_active_2};
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16> DK(ws.gram_K.rows(), ws.gram_K.cols());
+  GramK DK(ws.gram_K.rows(), ws.gram_K.cols());
   const Spectrum k = spectrum(ws.lambda_K, ws.eig_K.eigenvectors(), 0, m_c, delta, kw, partials ? &DK : nullptr);
 
   Evaluation e;

@@ -42,15 +42,21 @@ struct EvaluationPartials {
   Eigen::VectorXd theta;           ///< d/d theta (joint-limit barrier)
 };
 
+/// The largest min(finger dofs, pads) of a hand: the Gram matrix of K and its eigen solver have
+/// this as their compile-time maximum, so that the eigenvectors' Householder scratch lives on the
+/// stack (a dynamic matrix allocated it every tick).
+inline constexpr int kMaxGramK = 32;
+using GramK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxGramK, kMaxGramK>;
+
 /// Scratch for `evaluate`, sized once (no allocation afterwards).
 struct EvaluationWorkspace {
   Eigen::MatrixXd W;       ///< 6 x m_c, dimensionless frictionless grasp map
   Eigen::MatrixXd K;       ///< m_theta x m_c, normal forces -> joint torques / L
   Mat6 gram_W = Mat6::Zero();  ///< the contact map's Gram matrix (6 x 6, friction-weighted)
-  Eigen::MatrixXd gram_K;
-  Eigen::VectorXd lambda_K;    ///< eigenvalues of gram_K, ascending
+  GramK gram_K;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxGramK, 1> lambda_K;  ///< eigenvalues of gram_K, ascending
   Eigen::SelfAdjointEigenSolver<Mat6> eig_W;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_K;
+  Eigen::SelfAdjointEigenSolver<GramK> eig_K;
   WrenchColumns normal_wrench;     ///< frictionless contact wrenches (equilibrium)
   SimplexWeights equilibrium_weights;
   Eigen::MatrixXd grad_K;          ///< scratch: d eps / d K

@@ -213,6 +213,7 @@ constexpr std::array kGroupPrefixes = {
     GroupPrefix{"estimator.", ParamGroup::Sensors}, GroupPrefix{"drag.", ParamGroup::Disturbance},
     GroupPrefix{"fig12.", ParamGroup::Scenario},    GroupPrefix{"scenario.", ParamGroup::Scenario},
     GroupPrefix{"kinematic.", ParamGroup::Disturbance},  // how a kinematic session's object answers disturbances
+    GroupPrefix{"quality.", ParamGroup::Scenario},  // the summary's quality measures (not read by the tick)
 };
 
 ParamGroup group_of_key(std::string_view key) {

@@ -68,7 +68,7 @@ TEST(Quality, CrossPolytopeAndCubeHaveTheirInnerRadii) {
   EXPECT_TRUE(q.force_closure);
   EXPECT_EQ(q.wrench_rank, 6);
   EXPECT_NEAR(q.epsilon_l1, 1.0 / std::sqrt(6.0), 1e-12);
-  EXPECT_NEAR(q.epsilon_linf, 1.0, 1e-9);  // joggled hull
+  EXPECT_NEAR(q.epsilon_linf, 1.0, 1e-7);  // a joggled hull (QJ): its facets move by about 1e-8
   EXPECT_NEAR(q.volume, 64.0 / 720.0, 1e-12);
   EXPECT_NEAR(q.net_wrench_residual, 0.0, 1e-15);  // e_1 and -e_1 balance
 }
