@@ -21,6 +21,7 @@ paths:
   /ready:
     get:
       operationId: ready
+      summary: Readiness for a new session
       description: Readiness for a load balancer (Kubernetes readinessProbe) - 503 while a new physical session would be refused (full).
       responses:
         '200': {description: A new session fits., content: {application/json: {schema: {type: object, properties: {ready: {type: boolean}, sessions: {type: integer}}}}}}
@@ -61,6 +62,7 @@ paths:
   /schema/commands:
     get:
       operationId: commandSchemas
+      summary: The JSON Schema of every command
       description: The JSON Schema of every command, generated from the command structs (engine/loop/commands.hpp); asyncapi.yaml's Command lists the same (a test checks it).
       responses:
         '200': {description: One object schema per op., content: {application/json: {schema: {type: object, required: [commands], properties: {commands: {type: array, items: {type: object}}}}}}}

@@ -36,7 +36,7 @@ PACKAGES=(
   libyaml-cpp-dev        # graspd study reads YAML study files
   librsvg2-bin           # graspd study report turns its SVG figures into PNG (rsvg-convert)
   libzstd-dev            # MCAP recordings: zstd-compressed chunks (engine/recording)
-  python3 python3-websockets  # the Python client (clients/python)
+  python3 python3-websockets  # the Python client (api/python)
 )
 # Only with --tests: what the tests use and the build does not.
 TEST_PACKAGES=(

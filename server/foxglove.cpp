@@ -1,5 +1,7 @@
 #include "server/foxglove.hpp"
 
+#include "server/safe_text.hpp"
+
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <cstdio>
@@ -335,9 +337,9 @@ void FoxgloveSession::set_parameters(const json& m) {
     params[name] = p["value"];
     names.push_back(name);
   }
-  const auto parsed = command_from_json({{"op", "set_params"}, {"params", params}}, *session_->model, session_->object_name);
-  if (const auto* err = std::get_if<ApiError>(&parsed)) return status(2, "setParameters: " + err->message);
-  if (!session_->post(std::get<Command>(parsed))) return status(2, "setParameters: the session is busy, try again");
+  // The one command rule (engine::parse_command through ServerSession::submit): keys, ranges, busy.
+  const auto outcome = session_->submit({{"op", "set_params"}, {"params", params}});
+  if (const auto* err = std::get_if<ApiError>(&outcome)) return status(2, "setParameters: " + err->message);
   send_parameters(names, m.value("id", json()));
 }
 
@@ -345,7 +347,7 @@ void FoxgloveSession::status(int level, const std::string& message) {
   send_json({{"op", "status"}, {"level", level}, {"message", message}});
 }
 
-void FoxgloveSession::send_json(const json& j) { enqueue({std::make_shared<const std::string>(j.dump()), false, false}); }
+void FoxgloveSession::send_json(const json& j) { enqueue({std::make_shared<const std::string>(dump_json(j)), false, false}); }
 
 void FoxgloveSession::send_data(std::uint32_t channel, std::uint64_t t_ns, const std::string& payload) {
   for (const auto& [sub, ch] : subscriptions_) {

@@ -23,6 +23,10 @@ foreach(part_dir ${GRASPD_TEST_PARTS})
   endif()
 endforeach()
 # The loop's tests build their sessions with the scenario part (the part above the loop).
+# The recording tests record scenario runs (make_setup, run_to_end).
+if(TARGET engine_recording_test)
+  target_link_libraries(engine_recording_test PRIVATE graspd_scenario)
+endif()
 if(TARGET engine_loop_test)
   target_link_libraries(engine_loop_test PRIVATE graspd_scenario)
 endif()

@@ -10,12 +10,12 @@ if(GRASPD_NODE)
     TIMEOUT 400 RUN_SERIAL TRUE)
 endif()
 
-# The Python client (clients/python) against a real graspd serve, with Debian's python3-websockets.
+# The Python client (api/python) against a real graspd serve, with Debian's python3-websockets.
 # Debian's interpreter first (python3-websockets is installed for it), then any on PATH.
 find_program(GRASPD_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_program(GRASPD_PYTHON python3)
 if(GRASPD_PYTHON)
   add_test(NAME python_client
-           COMMAND ${GRASPD_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/clients/python/graspd_client_test.py -v)
+           COMMAND ${GRASPD_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/api/python/graspd_client_test.py -v)
   set_tests_properties(python_client PROPERTIES ENVIRONMENT "GRASPD_BIN=$<TARGET_FILE:graspd>" TIMEOUT 300 RUN_SERIAL TRUE)
 endif()

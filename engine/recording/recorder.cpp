@@ -71,18 +71,26 @@ void Recorder::close() {
   if (thread_.joinable()) thread_.join();
 }
 
-void Recorder::write(const std::vector<Item>& items, const std::vector<double>& rows) {
+bool Recorder::write(const std::vector<Item>& items, const std::vector<double>& rows) {
+  // With a size bound the file is flushed (its chunk closed and compressed) every kBoundCheckRows
+  // rows, so that a batch of one flush period cannot carry it far past the bound.
+  constexpr std::uint64_t kBoundCheckRows = 256;
   for (const Item& item : items) {
     switch (item.kind) {
       case Kind::Row:
         file_->write_row({rows.data() + item.row_offset, columns_});
         ++rows_written_;
+        if (options_.max_file_bytes > 0 && rows_written_ % kBoundCheckRows == 0) {
+          file_->flush();
+          if (file_->writer().stats().bytes_written >= options_.max_file_bytes) return true;
+        }
         break;
       case Kind::Event: file_->write_event(item.event, item.seq); break;
       case Kind::Params: file_->write_params(item.t_s, *item.params, item.reason); break;
       case Kind::Safety: file_->write_safety(item.t_s, item.safety); break;
     }
   }
+  return false;
 }
 
 void Recorder::run() {
@@ -102,7 +110,7 @@ void Recorder::run() {
       queued_rows_ = 0;
     }
     try {
-      write(items, rows);
+      const bool over_bound = write(items, rows);
       if (stopping) {
         file_->close();
       } else if (clock::now() >= next_flush) {
@@ -110,7 +118,7 @@ void Recorder::run() {
         next_flush = clock::now() + period;
       }
       bytes_ = file_->writer().stats().bytes_written;
-      if (!stopping && options_.max_file_bytes > 0 && bytes_.load() >= options_.max_file_bytes) {
+      if (!stopping && options_.max_file_bytes > 0 && (over_bound || bytes_.load() >= options_.max_file_bytes)) {
         file_->close();
         bytes_ = file_->writer().stats().bytes_written;
         closed_for_size_ = true;

@@ -62,7 +62,7 @@ class Recorder {
     SafetyRecord safety;
   };
   void run();
-  void write(const std::vector<Item>& items, const std::vector<double>& rows);
+  bool write(const std::vector<Item>& items, const std::vector<double>& rows);  ///< true: past max_file_bytes
 
   std::unique_ptr<SessionMcap> file_;
   const RecorderOptions options_;

@@ -95,12 +95,13 @@ test('Foxglove: advertise, the state at the rate asked, the scene, time and unsu
     assert.equal(entities.get('object').frame_id, 'world');
     assert.ok(got.times.length > 50, 'time messages');
 
+    const evaluationsBefore = got.byTopic.get('/graspd/evaluation').length;  // a count (the array keeps growing)
     client.unsubscribe(stateSub);
     await sleep(300);
     const n = got.byTopic.get('/graspd/state').length;
     await sleep(500);
     assert.equal(got.byTopic.get('/graspd/state').length, n, 'no state after unsubscribe');
-    assert.ok(got.byTopic.get('/graspd/evaluation').length > evals.length, 'the other subscriptions go on');
+    assert.ok(got.byTopic.get('/graspd/evaluation').length > evaluationsBefore, 'the other subscriptions go on');
     client.close();
 
     // 1000 Hz: every tick.

@@ -1,4 +1,4 @@
-"""The Python client (clients/python/graspd_client.py) against a real `graspd serve`: sessions,
+"""The Python client (api/python/graspd_client.py) against a real `graspd serve`: sessions,
 subscriptions, every command acknowledged, refusals raised with the server's code, the CSV
 recording, push() picking its point from the object's pose, and the push example end to end."""
 import csv
@@ -12,7 +12,7 @@ import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.abspath(os.path.join(HERE, "..", "..", ".."))
-sys.path.insert(0, os.path.join(SOURCE, "clients", "python"))
+sys.path.insert(0, os.path.join(SOURCE, "api", "python"))
 from graspd_client import GraspdError, Server, object_radius_m, push  # noqa: E402
 
 GRASPD = os.environ.get("GRASPD_BIN", os.path.join(SOURCE, "build", "server", "graspd"))
@@ -110,7 +110,7 @@ class ClientTest(unittest.TestCase):
     def test_the_push_example_writes_the_eps_contact_curve(self):
         with tempfile.TemporaryDirectory() as d:
             out = os.path.join(d, "push.csv")
-            r = subprocess.run([sys.executable, os.path.join(SOURCE, "clients", "python", "examples", "push.py"),
+            r = subprocess.run([sys.executable, os.path.join(SOURCE, "api", "python", "examples", "push.py"),
                                 self.url, out], capture_output=True, text=True, timeout=120)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             with open(out) as f:
