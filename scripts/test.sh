@@ -26,12 +26,18 @@ echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=error
 
-# Hardening (docs/hardening.md): each fuzz target briefly on its corpus (tests/fuzz), then a short soak
-# (8 physical sessions, 20 clients, exports, reconnects; fails on memory growth or a lost client).
-echo "test: fuzz targets, ${FUZZ_SECONDS:-20} s each"
-bash scripts/fuzz.sh all "${FUZZ_SECONDS:-20}"
-echo "test: soak, ${SOAK_SECONDS:-150} s"
-bash scripts/soak.sh "${SOAK_SECONDS:-150}"
+# Hardening (docs/hardening.md): ctest replays every fuzz corpus and regression (fuzz_replay_test).
+# Fuzzing itself (a clang ASan build of its own, then each target on its corpus) and the soak
+# (8 physical sessions, 20 clients, exports, reconnects) take a machine of their own for minutes:
+# GRASPD_FUZZ_SECONDS=N and GRASPD_SOAK_SECONDS=N add them here, or run scripts/fuzz.sh and scripts/soak.sh.
+if [[ -n "${GRASPD_FUZZ_SECONDS:-}" ]]; then
+  echo "test: fuzz targets, $GRASPD_FUZZ_SECONDS s each"
+  bash scripts/fuzz.sh all "$GRASPD_FUZZ_SECONDS"
+fi
+if [[ -n "${GRASPD_SOAK_SECONDS:-}" ]]; then
+  echo "test: soak, $GRASPD_SOAK_SECONDS s"
+  bash scripts/soak.sh "$GRASPD_SOAK_SECONDS"
+fi
 
 # The browser client: its unit tests (Vitest: protocol handling, plot buffers, reconnects), then
 # the end-to-end tests in headless Debian chromium against a real graspd serve (tests/web).
