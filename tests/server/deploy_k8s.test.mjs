@@ -1,4 +1,4 @@
-// The Kubernetes manifests of `graspd serve` (deploy/k8s/serve*.yaml), offline: every object
+// The Kubernetes manifests of `graspd serve` (docker/k8s/serve*.yaml), offline: every object
 // validates against the Kubernetes API schemas (npm kubernetes-models), and the pieces fit each
 // other (selectors, ports, the probes' paths, the proxy's DNS names and its config files).
 import { test } from 'node:test';
@@ -13,7 +13,7 @@ import { ConfigMap } from 'kubernetes-models/v1/ConfigMap';
 import { Ingress } from 'kubernetes-models/networking.k8s.io/v1/Ingress';
 import { sourceDir } from './helpers.mjs';
 
-const k8sDir = path.join(sourceDir, 'deploy/k8s');
+const k8sDir = path.join(sourceDir, 'docker/k8s');
 const kinds = { StatefulSet, Deployment, Service, ConfigMap, Ingress };
 
 function load() {

@@ -1,5 +1,5 @@
 // Two `graspd serve --instance NAME` processes behind a real nginx (Debian's nginx-light) routed
-// the way deploy/k8s/serve-proxy.yaml routes them: the test takes routes.conf out of that
+// the way docker/k8s/serve-proxy.yaml routes them: the test takes routes.conf out of that
 // ConfigMap as it is, and only the two maps (instance -> backend, new sessions -> instances) are
 // loopback ports here instead of cluster DNS names. Through the proxy: sessions are created
 // (the full instance answers 503 and the POST goes on to the other), driven (WebSocket
@@ -18,7 +18,7 @@ const nginxBin = process.env.GRASPD_NGINX ?? '/usr/sbin/nginx';
 let alpha, beta, nginx, dir, proxyPort, proxy;
 
 function routesConf() {
-  const docs = YAML.parseAllDocuments(readFileSync(path.join(sourceDir, 'deploy/k8s/serve-proxy.yaml'), 'utf8'));
+  const docs = YAML.parseAllDocuments(readFileSync(path.join(sourceDir, 'docker/k8s/serve-proxy.yaml'), 'utf8'));
   const cm = docs.map((d) => d.toJSON()).find((o) => o?.kind === 'ConfigMap' && o.metadata.name === 'graspd-serve-proxy');
   return cm.data['routes.conf'];
 }

@@ -1,4 +1,4 @@
-// The study's Kubernetes manifests (deploy/k8s/study*.yaml), validated offline against the
+// The study's Kubernetes manifests (docker/k8s/study*.yaml), validated offline against the
 // Kubernetes schemas by kubernetes-models (no cluster is reachable here), and checked for what
 // the study needs: an Indexed Job whose shard comes from JOB_COMPLETION_INDEX, results to a volume.
 import assert from 'node:assert/strict';
@@ -11,7 +11,7 @@ import { Job } from 'kubernetes-models/batch/v1/Job';
 import { PersistentVolumeClaim } from 'kubernetes-models/v1/PersistentVolumeClaim';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
-const k8s = path.resolve(here, '../../deploy/k8s');
+const k8s = path.resolve(here, '../../docker/k8s');
 const models = { Job, PersistentVolumeClaim };
 
 function load(name) {

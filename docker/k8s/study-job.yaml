@@ -3,10 +3,10 @@
 # retried or a Job that is re-created skips the runs its shard has done. When the Job completes,
 # merge with `graspd study collect /results` (the collect Job below, or any pod on the volume).
 #
-#   kubectl create configmap graspd-study --from-file=study.yaml=studies/sensor_speed.yaml
-#   kubectl apply -f deploy/k8s/study-job.yaml
+#   kubectl create configmap graspd-study --from-file=study.yaml=assets/studies/sensor_speed.yaml
+#   kubectl apply -f docker/k8s/study-job.yaml
 #   kubectl wait --for=condition=complete job/graspd-study --timeout=24h
-#   kubectl apply -f deploy/k8s/study-collect-job.yaml
+#   kubectl apply -f docker/k8s/study-collect-job.yaml
 #
 # Set completions and SHARDS together (they must be equal); parallelism is how many run at once.
 apiVersion: v1

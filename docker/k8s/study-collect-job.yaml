@@ -1,4 +1,4 @@
-# The collect step of deploy/k8s/study-job.yaml: merges every shard's runs into
+# The collect step of docker/k8s/study-job.yaml: merges every shard's runs into
 # /results/results.csv and the summaries, and writes the report. Apply it after the study Job
 # completes (Kubernetes has no dependency between Jobs: `kubectl wait` is the dependency).
 apiVersion: batch/v1

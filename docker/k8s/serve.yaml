@@ -1,6 +1,6 @@
 # graspd serve instances behind Kubernetes (docs/deploy.md). Apply in order:
 #   kubectl create namespace graspd
-#   kubectl apply -n graspd -f deploy/k8s/serve.yaml -f deploy/k8s/serve-proxy.yaml -f deploy/k8s/serve-ingress.yaml
+#   kubectl apply -n graspd -f docker/k8s/serve.yaml -f docker/k8s/serve-proxy.yaml -f docker/k8s/serve-ingress.yaml
 #
 # A StatefulSet gives each instance a stable name (graspd-serve-0, graspd-serve-1, ...): the
 # instance passes it to `graspd serve --instance`, which prefixes it to every session id it hands

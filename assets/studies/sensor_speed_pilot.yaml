@@ -1,4 +1,4 @@
-# A 108-run cut of studies/sensor_speed.yaml (3 cameras x 3 latencies x 3 pushes x 4 objects,
+# A 108-run cut of assets/studies/sensor_speed.yaml (3 cameras x 3 latencies x 3 pushes x 4 objects,
 # seed 1): minutes on a laptop, to see where the transition lies before the full study.
 name: sensor_speed_pilot
 description: pilot of sensor_speed (seed 1)
