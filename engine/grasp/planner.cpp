@@ -471,18 +471,13 @@ void grasp_gradient_analytic(const Model& model, const Params& params, const Han
   assemble_gradient(model, params, q, data);
 }
 
-PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectModel& object,
-                       const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
-                       PlannerData& data) {
-  const Eigen::Index m_theta = q.theta_rad.size();
-  const double dt = params.dt_s;
-  const double L = params.length_scale_m;
-  PlanStepInfo info;
+namespace {
 
-  // Contacts, evaluation (and the analytic gradient) and G at the current q (dimensionless palm
-  // translation columns).
-  const bool null_space = params.gamma_g > 0.0 && data.null_space;
-  const bool analytic = null_space && params.analytic_gradient > 0.5;
+/// Contacts, evaluation (and, analytic, the gradient) and G at the current q (dimensionless palm
+/// translation columns), and the damped inverse's factor G G^T + mu^2 I.
+void evaluate_and_factor(const Model& model, const Params& params, const ObjectModel& object, const Pose& world_T_object,
+                         const HandConfiguration& q, bool analytic, PlannerData& data) {
+  const Eigen::Index m_theta = q.theta_rad.size();
   if (analytic)
     grasp_gradient_analytic(model, params, q, object, world_T_object, data);
   else
@@ -491,42 +486,48 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   // eps_contact against the distances the contact term drives to (0 but for gripping pads).
   data.evaluation.contact = contact_evaluation(data.contacts.distance_m, data.distance_target_m, params.contact_weight);
   grasp_matrix_G(data.contacts, q.world_T_palm.translation_m, data.G);
-  data.G.middleCols<3>(m_theta) *= L;
-
+  data.G.middleCols<3>(m_theta) *= params.length_scale_m;
   // Damped inverse: G^+ y = G^T (G G^T + mu^2 I)^-1 y.
   data.GGt.noalias() = data.G * data.G.transpose();
   data.GGt.diagonal().array() += params.damping_mu * params.damping_mu;
   data.llt.compute(data.GGt);
+}
 
-  // Contact term: -gamma_c G^+ M_l (l - l_target), l_target = 0 but for gripping pads.
+/// Contact term, Eqn (28): -gamma_c G^+ M_l (l - l_target), l_target = 0 but for gripping pads.
+void contact_term(const Params& params, PlannerData& data) {
   data.tmp_mc = (data.contacts.distance_m - data.distance_target_m) * params.contact_weight;
   data.llt.solveInPlace(data.tmp_mc);
   data.contact_step.noalias() = data.G.transpose() * data.tmp_mc;
   data.contact_step *= -params.gamma_c_per_s;
+}
 
-  // Null-space term: -gamma_g (I - G^+ G) grad.
-  if (null_space) {
-    if (!analytic) {
-      // The probes start from the FK and contacts at q that evaluate_configuration just computed
-      // (the same function of the same inputs: copies instead of a second computation).
-      data.kin_at_q = data.kin;
-      data.probe_kin = data.kin;
-      data.base_contacts = data.contacts;
-      grasp_gradient_at_base(model, params, q, object, world_T_object, data);
-    }
-    data.tmp_mc2.noalias() = data.G * data.gradient;
-    data.llt.solveInPlace(data.tmp_mc2);
-    data.null_step = data.gradient;
-    data.null_step.noalias() -= data.G.transpose() * data.tmp_mc2;
-    data.null_step *= -params.gamma_g / (data.null_space_scaled ? std::max(1.0, data.evaluation.grasp) : 1.0);
-  } else {
+/// Null-space term, Eqn (28): -gamma_g (I - G^+ G) grad eps_grasp (zero when off).
+void null_space_term(const Model& model, const Params& params, const ObjectModel& object, const Pose& world_T_object,
+                     const HandConfiguration& q, bool null_space, bool analytic, PlannerData& data) {
+  if (!null_space) {
     data.null_step.setZero();
+    return;
   }
-  data.step = (data.contact_step + data.null_step) * dt;  // beta = dt
-  data.clearance_rows = 0;
-  if (data.link_clearance && params.link_clearance_m > 0.0) apply_link_clearance(model, params, object, world_T_object, q, data);
+  if (!analytic) {
+    // The probes start from the FK and contacts at q that evaluate_configuration just computed
+    // (the same function of the same inputs: copies instead of a second computation).
+    data.kin_at_q = data.kin;
+    data.probe_kin = data.kin;
+    data.base_contacts = data.contacts;
+    grasp_gradient_at_base(model, params, q, object, world_T_object, data);
+  }
+  data.tmp_mc2.noalias() = data.G * data.gradient;
+  data.llt.solveInPlace(data.tmp_mc2);
+  data.null_step = data.gradient;
+  data.null_step.noalias() -= data.G.transpose() * data.tmp_mc2;
+  data.null_step *= -params.gamma_g / (data.null_space_scaled ? std::max(1.0, data.evaluation.grasp) : 1.0);
+}
 
-  // Object-motion compensation V_c^q dc, applied unscaled, first in line for the palm's caps.
+/// The palm's motion: the object-motion compensation V_c^q dc first (unscaled, first in line for
+/// the palm's caps), then the planned motion within what it left of the caps.
+void move_palm(const Params& params, const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
+               PlannerData& data, PlanStepInfo& info) {
+  const double dt = params.dt_s;
   data.pending_object_twist += object_twist;
   const Vec3 palm = q.world_T_palm.translation_m;
   Vec6 compensation = object_to_palm_twist(palm, world_T_object.translation_m) * data.pending_object_twist;
@@ -540,8 +541,7 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   data.pending_object_twist *= (1.0 - share);
   info.compensation_m = compensation.head<3>().norm();
 
-  // Planned palm motion within what the compensation left of the caps.
-  Vec6 planned = palm_twist_from_q(data.step.tail<6>(), L);
+  Vec6 planned = palm_twist_from_q(data.step.tail<6>(), params.length_scale_m);
   const double lin_left = std::max(0.0, lin_cap - compensation.head<3>().norm());
   const double ang_left = std::max(0.0, ang_cap - compensation.tail<3>().norm());
   if (planned.head<3>().norm() > lin_left) {
@@ -553,10 +553,13 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
     info.capped = true;
   }
   q.world_T_palm = displace(q.world_T_palm, compensation + planned);
+}
 
-  // Finger joints: capped per joint, kept inside their limits.
-  const double joint_cap = params.max_joint_speed_rad_s * dt;
-  for (Eigen::Index i = 0; i < m_theta; ++i) {
+/// The finger joints: each step capped at max_joint_speed_rad_s, each joint kept inside its limits.
+void move_fingers(const Model& model, const Params& params, HandConfiguration& q, const PlannerData& data,
+                  PlanStepInfo& info) {
+  const double joint_cap = params.max_joint_speed_rad_s * params.dt_s;
+  for (Eigen::Index i = 0; i < q.theta_rad.size(); ++i) {
     double d = data.step[i];
     if (std::abs(d) > joint_cap) {
       d = std::copysign(joint_cap, d);
@@ -565,6 +568,24 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
     const JointModel& joint = model.robot.joints[model.robot.dof_joints[model.hand.finger_dofs[i]]];
     q.theta_rad[i] = std::clamp(q.theta_rad[i] + d, joint.lower_rad, joint.upper_rad);
   }
+}
+
+}  // namespace
+
+PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectModel& object,
+                       const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
+                       PlannerData& data) {
+  PlanStepInfo info;
+  const bool null_space = params.gamma_g > 0.0 && data.null_space;
+  const bool analytic = null_space && params.analytic_gradient > 0.5;
+  evaluate_and_factor(model, params, object, world_T_object, q, analytic, data);
+  contact_term(params, data);
+  null_space_term(model, params, object, world_T_object, q, null_space, analytic, data);
+  data.step = (data.contact_step + data.null_step) * params.dt_s;  // beta = dt
+  data.clearance_rows = 0;
+  if (data.link_clearance && params.link_clearance_m > 0.0) apply_link_clearance(model, params, object, world_T_object, q, data);
+  move_palm(params, world_T_object, object_twist, q, data, info);
+  move_fingers(model, params, q, data, info);
   return info;
 }
 
