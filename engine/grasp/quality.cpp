@@ -9,11 +9,8 @@
 #include <memory>
 #include <vector>
 
-// qhull last: it defines macros such as True/False.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpedantic"
-#include <libqhull_r/qhull_ra.h>
-#pragma GCC diagnostic pop
+// qhull last (qhull_run.hpp includes it): it defines macros such as True/False.
+#include "engine/geometry/qhull_run.hpp"
 
 namespace graspd::engine {
 namespace {
@@ -25,28 +22,6 @@ constexpr double kRankTolerance = 1e-9;
 /// The most points handed to one qhull run of the L-infinity sum.
 constexpr std::size_t kMaxMinkowskiPoints = 60000;
 
-/// Owns one qhull run and frees it on scope exit.
-class QhullRun {
- public:
-  QhullRun() : qh_(std::make_unique<qhT>()), err_(std::tmpfile()) {
-    if (err_ == nullptr) err_ = std::fopen("/dev/null", "w+");
-    qh_zero(qh_.get(), err_);
-  }
-  ~QhullRun() {
-    qh_freeqhull(qh_.get(), !qh_ALL);
-    int cur_long = 0, tot_long = 0;
-    qh_memfreeshort(qh_.get(), &cur_long, &tot_long);
-    if (err_ != nullptr) std::fclose(err_);
-  }
-  QhullRun(const QhullRun&) = delete;
-  QhullRun& operator=(const QhullRun&) = delete;
-  qhT* qh() { return qh_.get(); }
-  FILE* err() { return err_; }
-
- private:
-  std::unique_ptr<qhT> qh_;
-  FILE* err_;
-};
 
 int wrench_rank(const Wrenches& W) {
   if (W.cols() == 0) return 0;
