@@ -59,6 +59,120 @@ void ensure_parent(const std::string& path) {
   if (!parent.empty()) fs::create_directories(parent);
 }
 
+/// A paced run: 1 kHz on absolute deadlines by the same runner the server uses. Returns the
+/// session (its events taken back from the runner's queue for the summary) and the timing figures.
+nlohmann::json run_paced(const std::shared_ptr<const Model>& model, const RunOptions& o, double dt_s,
+                         std::unique_ptr<SessionData>& session, std::unique_ptr<SessionRunner>& runner,
+                         const SessionData*& data) {
+  // Paced at 1 kHz on absolute deadlines by the same runner the server uses.
+  const auto ticks = static_cast<std::int64_t>(std::llround(o.duration_s / dt_s));
+  RunnerOptions ro;
+  ro.realtime = !o.no_realtime;  // SCHED_FIFO and mlockall are tried; a failure is one warning
+  runner = std::make_unique<SessionRunner>(model, std::move(session), ro);
+  runner->start();
+  while (runner->timing().ticks < ticks) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  runner->stop();
+  const LoopTiming timing = runner->timing();
+  SessionData& d = runner->data_for_tests();
+  Event e;  // the runner hands the events to its queue: take them back for the summary
+  d.events.clear();
+  while (runner->events().try_pop(e)) d.events.push_back(e);
+  data = &d;
+  const double share = timing.ticks > 0 ? static_cast<double>(timing.missed_ticks) / static_cast<double>(timing.ticks) : 0.0;
+  const nlohmann::json realtime = {{"ticks", timing.ticks},
+              {"missed_ticks", timing.missed_ticks},
+              {"missed_share", share},
+              {"max_consecutive_missed", timing.max_consecutive_missed},
+              {"lateness_p50_us", timing.lateness_p50_s * 1e6},
+              {"lateness_p99_us", timing.lateness_p99_s * 1e6},
+              {"lateness_max_us", timing.lateness_max_s * 1e6},
+              {"tick_cost_mean_us", timing.tick_cost_mean_s * 1e6}};
+  std::printf("realtime: %lld ticks, %lld missed (%.3f%%), longest run %lld, lateness p50 %.1f us, p99 %.1f us, "
+              "max %.1f us, tick cost %.1f us\n",
+              static_cast<long long>(timing.ticks), static_cast<long long>(timing.missed_ticks), share * 100,
+              static_cast<long long>(timing.max_consecutive_missed), timing.lateness_p50_s * 1e6,
+              timing.lateness_p99_s * 1e6, timing.lateness_max_s * 1e6, timing.tick_cost_mean_s * 1e6);
+  return realtime;
+}
+
+/// The safety layer's state and limit hits: into the summary and on stdout.
+nlohmann::json safety_summary(const SessionData& d) {
+  const SafetyData& sd = d.safety;
+  const nlohmann::json j = {{"state", safety_state_name(sd.state)},
+                       {"fault", safety_fault_name(sd.fault)},
+                       {"trips", sd.trips},
+                       {"limit_hits", {{"position", sd.limit_hits[0]}, {"velocity", sd.limit_hits[1]},
+                                       {"acceleration", sd.limit_hits[2]}, {"torque", sd.limit_hits[3]}}}};
+  std::printf("safety: %s (fault %s), %lld trips, limit hits: position %lld, velocity %lld, acceleration %lld, torque %lld\n",
+              safety_state_name(sd.state), safety_fault_name(sd.fault), static_cast<long long>(sd.trips),
+              static_cast<long long>(sd.limit_hits[0]), static_cast<long long>(sd.limit_hits[1]),
+              static_cast<long long>(sd.limit_hits[2]), static_cast<long long>(sd.limit_hits[3]));
+  return j;
+}
+
+/// A robot driver's link statistics: into the summary and on stdout.
+nlohmann::json driver_summary(const SessionData& d, const std::string& name) {
+  const DriverStatistics st = d.hardware_driver->statistics();
+  const nlohmann::json j = {{"name", name},        {"commands_sent", st.commands_sent},
+                       {"states_received", st.states_received}, {"states_lost", st.states_lost},
+                       {"states_out_of_order", st.states_out_of_order}, {"malformed", st.malformed},
+                       {"rtt_samples", st.rtt_samples},    {"rtt_p50_us", st.rtt_p50_s * 1e6},
+                       {"rtt_p99_us", st.rtt_p99_s * 1e6}, {"rtt_max_us", st.rtt_max_s * 1e6},
+                       {"command_to_read_p50_us", st.command_to_read_p50_s * 1e6},
+                       {"command_to_read_p99_us", st.command_to_read_p99_s * 1e6}};
+  std::printf("driver %s: %lld commands, %lld states (%lld lost, %lld out of order, %lld malformed), "
+              "round trip p50 %.1f us, p99 %.1f us, max %.1f us (%lld samples); command to its echo read by the loop "
+              "p50 %.1f us, p99 %.1f us\n",
+              name.c_str(), static_cast<long long>(st.commands_sent),
+              static_cast<long long>(st.states_received), static_cast<long long>(st.states_lost),
+              static_cast<long long>(st.states_out_of_order), static_cast<long long>(st.malformed), st.rtt_p50_s * 1e6,
+              st.rtt_p99_s * 1e6, st.rtt_max_s * 1e6, static_cast<long long>(st.rtt_samples),
+              st.command_to_read_p50_s * 1e6, st.command_to_read_p99_s * 1e6);
+  return j;
+}
+
+/// The files the run was asked for: --csv, --mcap, --summary.
+void write_run_outputs(const Model& model, const RunOptions& o, const SessionData& d, const nlohmann::json& summary) {
+  if (!o.csv_path.empty()) {
+    ensure_parent(o.csv_path);
+    std::ofstream out(o.csv_path);
+    if (!out) throw std::runtime_error(o.csv_path + ": cannot write the CSV");
+    d.recording.write_csv(out);
+    graspd::server::finish_output(out, o.csv_path, "the CSV");
+    std::cout << "csv: " << fs::absolute(o.csv_path).string() << '\n';
+  }
+  if (!o.mcap_path.empty()) {
+    ensure_parent(o.mcap_path);
+    const std::size_t states = graspd::server::write_run_mcap(model, d, o.mcap_path);
+    std::cout << "mcap: " << fs::absolute(o.mcap_path).string() << " (" << states << " states)\n";
+  }
+  if (!o.summary_path.empty()) {
+    ensure_parent(o.summary_path);
+    std::ofstream out(o.summary_path);
+    if (!out) throw std::runtime_error(o.summary_path + ": cannot write the summary");
+    out << summary.dump(2) << '\n';
+    graspd::server::finish_output(out, o.summary_path, "the summary");
+    std::cout << "summary: " << fs::absolute(o.summary_path).string() << '\n';
+  }
+}
+
+/// The one line of the run's outcome on stdout; 1 when stdout cannot be written.
+int print_run_result(const RunOptions& o, const nlohmann::json& summary, double dt_s) {
+  const auto& conv = summary["convergence"];
+  std::cout << "scenario " << o.scenario << ", object " << summary["object"].get<std::string>() << ": "
+            << (summary["success"].get<bool>() ? "success" : "FAILED") << ", initial convergence "
+            << graspd::server::seconds_text(conv["initial_s"], dt_s);
+  for (const auto& r : conv["recoveries"])
+    std::cout << ", " << r["event"].get<std::string>() << " recovery " << graspd::server::seconds_text(r["recovery_s"], dt_s);
+  std::cout << '\n';
+  std::cout.flush();
+  if (!std::cout) {
+    spdlog::error("graspd run: cannot write to the standard output");
+    return 1;
+  }
+  return 0;
+}
+
 int run(const RunOptions& o) {
   if (o.physics != "none" && o.physics != "ode") {
     spdlog::error("graspd run: --physics must be 'ode' (the ODE world, default) or 'none' (the hand follows the plan)");
@@ -91,120 +205,21 @@ int run(const RunOptions& o) {
   nlohmann::json realtime;
   std::unique_ptr<SessionRunner> runner;
   const SessionData* data = session.get();
-  if (realtime_run) {
-    // Paced at 1 kHz on absolute deadlines by the same runner the server uses.
-    const auto ticks = static_cast<std::int64_t>(std::llround(o.duration_s / params.dt_s));
-    RunnerOptions ro;
-    ro.realtime = !o.no_realtime;  // SCHED_FIFO and mlockall are tried; a failure is one warning
-    runner = std::make_unique<SessionRunner>(model, std::move(session), ro);
-    runner->start();
-    while (runner->timing().ticks < ticks) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    runner->stop();
-    const LoopTiming timing = runner->timing();
-    SessionData& d = runner->data_for_tests();
-    Event e;  // the runner hands the events to its queue: take them back for the summary
-    d.events.clear();
-    while (runner->events().try_pop(e)) d.events.push_back(e);
-    data = &d;
-    const double share = timing.ticks > 0 ? static_cast<double>(timing.missed_ticks) / static_cast<double>(timing.ticks) : 0.0;
-    realtime = {{"ticks", timing.ticks},
-                {"missed_ticks", timing.missed_ticks},
-                {"missed_share", share},
-                {"max_consecutive_missed", timing.max_consecutive_missed},
-                {"lateness_p50_us", timing.lateness_p50_s * 1e6},
-                {"lateness_p99_us", timing.lateness_p99_s * 1e6},
-                {"lateness_max_us", timing.lateness_max_s * 1e6},
-                {"tick_cost_mean_us", timing.tick_cost_mean_s * 1e6}};
-    std::printf("realtime: %lld ticks, %lld missed (%.3f%%), longest run %lld, lateness p50 %.1f us, p99 %.1f us, "
-                "max %.1f us, tick cost %.1f us\n",
-                static_cast<long long>(timing.ticks), static_cast<long long>(timing.missed_ticks), share * 100,
-                static_cast<long long>(timing.max_consecutive_missed), timing.lateness_p50_s * 1e6,
-                timing.lateness_p99_s * 1e6, timing.lateness_max_s * 1e6, timing.tick_cost_mean_s * 1e6);
-  } else {
-    run_to_end(*model, *session);
-  }
+  if (realtime_run) realtime = run_paced(model, o, params.dt_s, session, runner, data);
+  else run_to_end(*model, *session);
 
   nlohmann::json summary = run_summary(*model, *data);
   if (!realtime.is_null()) summary["realtime"] = realtime;
-  if (data->physics) {
-    const SafetyData& sd = data->safety;
-    summary["safety"] = {{"state", safety_state_name(sd.state)},
-                         {"fault", safety_fault_name(sd.fault)},
-                         {"trips", sd.trips},
-                         {"limit_hits", {{"position", sd.limit_hits[0]}, {"velocity", sd.limit_hits[1]},
-                                         {"acceleration", sd.limit_hits[2]}, {"torque", sd.limit_hits[3]}}}};
-    std::printf("safety: %s (fault %s), %lld trips, limit hits: position %lld, velocity %lld, acceleration %lld, torque %lld\n",
-                safety_state_name(sd.state), safety_fault_name(sd.fault), static_cast<long long>(sd.trips),
-                static_cast<long long>(sd.limit_hits[0]), static_cast<long long>(sd.limit_hits[1]),
-                static_cast<long long>(sd.limit_hits[2]), static_cast<long long>(sd.limit_hits[3]));
-  }
-  if (data->hardware()) {
-    const DriverStatistics st = data->hardware_driver->statistics();
-    summary["driver"] = {{"name", spec.name_or_path},        {"commands_sent", st.commands_sent},
-                         {"states_received", st.states_received}, {"states_lost", st.states_lost},
-                         {"states_out_of_order", st.states_out_of_order}, {"malformed", st.malformed},
-                         {"rtt_samples", st.rtt_samples},    {"rtt_p50_us", st.rtt_p50_s * 1e6},
-                         {"rtt_p99_us", st.rtt_p99_s * 1e6}, {"rtt_max_us", st.rtt_max_s * 1e6},
-                         {"command_to_read_p50_us", st.command_to_read_p50_s * 1e6},
-                         {"command_to_read_p99_us", st.command_to_read_p99_s * 1e6}};
-    std::printf("driver %s: %lld commands, %lld states (%lld lost, %lld out of order, %lld malformed), "
-                "round trip p50 %.1f us, p99 %.1f us, max %.1f us (%lld samples); command to its echo read by the loop "
-                "p50 %.1f us, p99 %.1f us\n",
-                spec.name_or_path.c_str(), static_cast<long long>(st.commands_sent),
-                static_cast<long long>(st.states_received), static_cast<long long>(st.states_lost),
-                static_cast<long long>(st.states_out_of_order), static_cast<long long>(st.malformed), st.rtt_p50_s * 1e6,
-                st.rtt_p99_s * 1e6, st.rtt_max_s * 1e6, static_cast<long long>(st.rtt_samples),
-                st.command_to_read_p50_s * 1e6, st.command_to_read_p99_s * 1e6);
-  }
-  if (!o.csv_path.empty()) {
-    ensure_parent(o.csv_path);
-    std::ofstream out(o.csv_path);
-    if (!out) throw std::runtime_error(o.csv_path + ": cannot write the CSV");
-    data->recording.write_csv(out);
-    graspd::server::finish_output(out, o.csv_path, "the CSV");
-    std::cout << "csv: " << fs::absolute(o.csv_path).string() << '\n';
-  }
-  if (!o.mcap_path.empty()) {
-    ensure_parent(o.mcap_path);
-    const std::size_t states = graspd::server::write_run_mcap(*model, *data, o.mcap_path);
-    std::cout << "mcap: " << fs::absolute(o.mcap_path).string() << " (" << states << " states)\n";
-  }
-  if (!o.summary_path.empty()) {
-    ensure_parent(o.summary_path);
-    std::ofstream out(o.summary_path);
-    if (!out) throw std::runtime_error(o.summary_path + ": cannot write the summary");
-    out << summary.dump(2) << '\n';
-    graspd::server::finish_output(out, o.summary_path, "the summary");
-    std::cout << "summary: " << fs::absolute(o.summary_path).string() << '\n';
-  }
-  const auto& conv = summary["convergence"];
-  std::cout << "scenario " << o.scenario << ", object " << summary["object"].get<std::string>() << ": "
-            << (summary["success"].get<bool>() ? "success" : "FAILED") << ", initial convergence "
-            << graspd::server::seconds_text(conv["initial_s"], params.dt_s);
-  for (const auto& r : conv["recoveries"])
-    std::cout << ", " << r["event"].get<std::string>() << " recovery " << graspd::server::seconds_text(r["recovery_s"], params.dt_s);
-  std::cout << '\n';
-  std::cout.flush();
-  if (!std::cout) {
-    spdlog::error("graspd run: cannot write to the standard output");
-    return 1;
-  }
-  return 0;
+  if (data->physics) summary["safety"] = safety_summary(*data);
+  if (data->hardware()) summary["driver"] = driver_summary(*data, spec.name_or_path);
+  write_run_outputs(*model, o, *data, summary);
+  return print_run_result(o, summary, params.dt_s);
 }
 
-}  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app{"graspd: sensor-feedback grasping after Namiki and Ishikawa (1996)"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("graspd ") + GRASPD_VERSION);
-  std::string log_level = "info";
-  app.add_option("--log-level", log_level, "diagnostics on stderr at this level and above: trace, debug, info, warn, error, off")
-      ->capture_default_str()->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
-  app.fallthrough();  // --log-level also after the subcommand: graspd serve --log-level debug
-
-  RunOptions o;
-  auto* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
+/// `graspd run`: its options into `o`.
+CLI::App* add_run_command(CLI::App& app, RunOptions& o) {
+  CLI::App* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
   run_cmd->add_option("--scenario", o.scenario, "scenario name (graspd scenarios)")->capture_default_str();
   run_cmd->add_option("--physics", o.physics, "ode: the physical world; none: the hand follows the plan exactly, the object a script")
       ->capture_default_str();
@@ -226,15 +241,26 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--driver", o.driver, "sim (default), or a robot driver plugin NAME or PATH (implies --realtime)");
   run_cmd->add_option("--driver-config", o.driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
   run_cmd->add_option("--plugin-dir", o.plugin_dirs, "a folder driver plugins load from (repeat; default: $GRASPD_PLUGIN_DIR or the build's)");
+  return run_cmd;
+}
 
+/// `graspd params`: the scene whose defaults it lists.
+CLI::App* add_params_command(CLI::App& app, std::string& params_config) {
   auto* params_cmd = app.add_subcommand("params", "list every --set key with its default, unit and range");
-  std::string params_config;
   params_cmd->add_option("--config", params_config, "scene configuration");
-  app.add_subcommand("scenarios", "list the scenarios");
+  return params_cmd;
+}
 
-  // serve: HTTP and WebSocket on one port (server/server.hpp).
-  graspd::server::ServeOptions serve_o;
-  std::string serve_token;
+/// `graspd serve` (server/server.hpp): HTTP and WebSocket on one port.
+struct ServeCommand {
+  graspd::server::ServeOptions options;
+  std::string token, driver, driver_config;
+  std::vector<std::string> plugin_dirs;
+};
+
+CLI::App* add_serve_command(CLI::App& app, ServeCommand& c) {
+  auto& serve_o = c.options;
+  auto& serve_token = c.token;
   auto* serve_cmd = app.add_subcommand("serve", "serve live sessions over HTTP and WebSocket");
   serve_cmd->add_option("--host", serve_o.config.host, "address to listen on")->capture_default_str();
   serve_cmd->add_option("--port", serve_o.config.port, "port (0: any free port)")->capture_default_str();
@@ -297,10 +323,26 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--capacity", serve_o.capacity_file,
                         "a `graspd bench-rt --find-max --json FILE` result: admit at most its max_sessions")
       ->check(CLI::ExistingFile);
+  serve_cmd->add_option("--driver", c.driver, "sim (default), or a robot driver plugin NAME or PATH for physical sessions");
+  serve_cmd->add_option("--driver-config", c.driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
+  serve_cmd->add_option("--plugin-dir", c.plugin_dirs, "a folder driver plugins load from (repeat)");
+  return serve_cmd;
+}
 
-  // bench-rt: N paced sessions side by side (server/bench_rt.hpp).
-  graspd::server::BenchRtCommand bench_o;
-  std::string bench_config;
+int run_serve(ServeCommand& c) {
+  if (c.token.empty())
+    if (const char* env = std::getenv("GRASPD_TOKEN")) c.token = env;
+  c.options.config.token = c.token;
+  c.options.config.manager.driver = driver_spec(c.driver, c.driver_config, c.plugin_dirs);
+  if (!c.options.config.manager.driver.name_or_path.empty()) {
+    safety_config_from_json(c.options.config.manager.driver.config_json);  // a bad configuration fails now
+    resolve_driver_plugin(c.options.config.manager.driver.name_or_path, c.options.config.manager.driver.plugin_dirs);
+  }
+  return graspd::server::serve(c.options);
+}
+
+/// `graspd bench-rt` (server/bench_rt.hpp): N paced sessions side by side.
+CLI::App* add_bench_command(CLI::App& app, graspd::server::BenchRtCommand& bench_o, std::string& bench_config) {
   auto* bench_cmd = app.add_subcommand("bench-rt", "run N paced 1 kHz sessions side by side and report their timing");
   bench_cmd->add_option("--sessions", bench_o.run.sessions, "sessions side by side")->capture_default_str()
       ->check(CLI::Range(1, 256));
@@ -327,17 +369,52 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--threads", bench_o.run.own_threads, "a thread per session instead of the pool (the old runner)");
   bench_cmd->add_option("--json", bench_o.json_path, "write the figures as JSON ('-': stdout)");
   bench_cmd->add_option("--config", bench_config, "scene configuration (default: assets/config/default.json)");
-  std::string serve_driver, serve_driver_config;
-  std::vector<std::string> serve_plugin_dirs;
-  serve_cmd->add_option("--driver", serve_driver, "sim (default), or a robot driver plugin NAME or PATH for physical sessions");
-  serve_cmd->add_option("--driver-config", serve_driver_config, "the driver's configuration (JSON; api/driver-udp.md)");
-  serve_cmd->add_option("--plugin-dir", serve_plugin_dirs, "a folder driver plugins load from (repeat)");
+  return bench_cmd;
+}
 
-  std::string export_mcap, export_csv;
+/// `graspd export`: an MCAP recording's state channel as CSV.
+CLI::App* add_export_command(CLI::App& app, std::string& export_mcap, std::string& export_csv) {
   auto* export_cmd = app.add_subcommand("export", "write the state channel of an MCAP recording as CSV (for pandas)");
   export_cmd->add_option("file", export_mcap, "the .mcap file (from run --mcap or serve --data-dir)")->required();
   export_cmd->add_option("--csv", export_csv, "the CSV to write ('-': stdout)")->required();
+  return export_cmd;
+}
 
+/// `graspd params`: every key with its default in the scene, unit, range and meaning.
+int print_params(const std::string& params_config) {
+  const Params defaults = load_model(params_config.empty() ? default_config_path() : params_config)->defaults;
+  std::printf("%-36s %12s  %-6s %-22s %s\n", "key", "default", "unit", "range", "meaning");
+  for (const ParamSpec& s : param_specs()) {
+    char range[64];
+    std::snprintf(range, sizeof range, "[%g, %g]", s.min, s.max);
+    std::printf("%-36s %12g  %-6s %-22s %s\n", s.key, defaults.*(s.member), s.unit, range, s.help);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"graspd: sensor-feedback grasping after Namiki and Ishikawa (1996)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("graspd ") + GRASPD_VERSION);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "diagnostics on stderr at this level and above: trace, debug, info, warn, error, off")
+      ->capture_default_str()->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  app.fallthrough();  // --log-level also after the subcommand: graspd serve --log-level debug
+
+  RunOptions o;
+  CLI::App* run_cmd = add_run_command(app, o);
+  std::string params_config;
+  CLI::App* params_cmd = add_params_command(app, params_config);
+  app.add_subcommand("scenarios", "list the scenarios");
+  ServeCommand serve;
+  CLI::App* serve_cmd = add_serve_command(app, serve);
+  graspd::server::BenchRtCommand bench_o;
+  std::string bench_config;
+  CLI::App* bench_cmd = add_bench_command(app, bench_o, bench_config);
+  std::string export_mcap, export_csv;
+  CLI::App* export_cmd = add_export_command(app, export_mcap, export_csv);
   graspd::server::StudyCommands study_commands;  // graspd study run|collect|slurm|report (server/study.hpp)
   graspd::server::add_study_commands(app, study_commands);
 
@@ -350,27 +427,8 @@ int main(int argc, char** argv) {
     if (run_cmd->parsed()) return run(o);
     if (bench_cmd->parsed())
       return graspd::server::bench_rt(load_model(bench_config.empty() ? default_config_path() : bench_config), bench_o);
-    if (serve_cmd->parsed()) {
-      if (serve_token.empty())
-        if (const char* env = std::getenv("GRASPD_TOKEN")) serve_token = env;
-      serve_o.config.token = serve_token;
-      serve_o.config.manager.driver = driver_spec(serve_driver, serve_driver_config, serve_plugin_dirs);
-      if (!serve_o.config.manager.driver.name_or_path.empty()) {
-        safety_config_from_json(serve_o.config.manager.driver.config_json);  // a bad configuration fails now
-        resolve_driver_plugin(serve_o.config.manager.driver.name_or_path, serve_o.config.manager.driver.plugin_dirs);
-      }
-      return graspd::server::serve(serve_o);
-    }
-    if (params_cmd->parsed()) {
-      const Params defaults = load_model(params_config.empty() ? default_config_path() : params_config)->defaults;
-      std::printf("%-36s %12s  %-6s %-22s %s\n", "key", "default", "unit", "range", "meaning");
-      for (const ParamSpec& s : param_specs()) {
-        char range[64];
-        std::snprintf(range, sizeof range, "[%g, %g]", s.min, s.max);
-        std::printf("%-36s %12g  %-6s %-22s %s\n", s.key, defaults.*(s.member), s.unit, range, s.help);
-      }
-      return 0;
-    }
+    if (serve_cmd->parsed()) return run_serve(serve);
+    if (params_cmd->parsed()) return print_params(params_config);
     if (app.got_subcommand("scenarios")) {
       for (const ScenarioInfo& s : scenarios()) std::printf("%-8s %s\n", s.name, s.description);
       return 0;
