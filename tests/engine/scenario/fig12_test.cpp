@@ -37,8 +37,9 @@ void expect_fig12_converges(const Model& model, const std::string& object) {
     // faces; the mug where the friction-cone eps_grasp places the pads: a peak of only 15 times
     // the value before, 1.1e-6) ...
     const bool tangential_shift = object == "box" || object == "mug";
-    if (rec.event.type == EventType::ObjectJump || !tangential_shift)
+    if (rec.event.type == EventType::ObjectJump || !tangential_shift) {
       EXPECT_GT(rec.eps_contact_peak, 100 * std::max(rec.eps_contact_before, 1e-9)) << object << " " << event_name(rec.event.type);
+    }
     const double grasp_swing = std::max(rec.eps_grasp_peak - rec.eps_grasp_before, rec.eps_grasp_before - rec.eps_grasp_low);
     if (rec.event.type == EventType::ObjectJump)
       EXPECT_GT(rec.eps_grasp_peak, rec.eps_grasp_before * 1.01) << object << ": eps_grasp must rise after the jump";
