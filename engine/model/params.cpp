@@ -250,12 +250,21 @@ const ParamSpec* find_param(std::string_view key) {
   return id ? &param_spec(*id) : nullptr;
 }
 
+namespace {
+// The shortest text that reads back as the same double: 1e-09 and 1e+308, never "0.000000" or 309 digits.
+std::string shortest_text(double value) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, value);
+  return std::string(buf, r.ptr);
+}
+}  // namespace
+
 std::optional<std::string> param_value_problem(ParamId id, double value) {
   const ParamSpec& spec = param_spec(id);
   if (!std::isfinite(value)) return "parameter '" + std::string(spec.key) + "' must be a finite number";
   if (value < spec.min || value > spec.max)
-    return "parameter '" + std::string(spec.key) + "' = " + std::to_string(value) + " is outside [" +
-           std::to_string(spec.min) + ", " + std::to_string(spec.max) + "] " + spec.unit;
+    return "parameter '" + std::string(spec.key) + "' = " + shortest_text(value) + " is outside [" +
+           shortest_text(spec.min) + ", " + shortest_text(spec.max) + "] " + spec.unit;
   return std::nullopt;
 }
 

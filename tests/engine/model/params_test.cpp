@@ -68,6 +68,22 @@ TEST(Params, EveryKeyResolvesToTheIdOfItsSpec) {
   EXPECT_NE(param_value_problem(*param_id("grip.force_N"), 1e9)->find("grip.force_N"), std::string::npos);
 }
 
+TEST(Params, ARangeErrorWritesEachNumberAsItReadsBack) {
+  // std::to_string wrote 1e308 as 309 digits and a bound of 1e-9 as "0.000000".
+  for (const ParamSpec& spec : param_specs()) {
+    const double above = spec.max > 0 ? spec.max * 10 + 1 : spec.max + 1;
+    const auto problem = param_value_problem(*param_id(spec.key), above);
+    ASSERT_TRUE(problem.has_value()) << spec.key;
+    EXPECT_LT(problem->size(), 200u) << *problem;
+    if (spec.min != 0) {
+      EXPECT_EQ(problem->find("0.000000"), std::string::npos) << *problem;
+    }
+  }
+  const auto huge = param_value_problem(*param_id("grip.force_N"), 1e308);
+  ASSERT_TRUE(huge.has_value());
+  EXPECT_NE(huge->find("= 1e+308 is outside"), std::string::npos) << *huge;
+}
+
 TEST(Params, EveryKeyBelongsToTheGroupOfItsPrefix) {
   for (const ParamSpec& spec : param_specs()) {
     const std::string key = spec.key;
