@@ -26,17 +26,19 @@ echo "test: C++ tests (ctest)"
 # --no-tests=error: a run that finds no test at all is a failure, not a pass.
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=error
 
-# Hardening (docs/hardening.md): ctest replays every fuzz corpus and regression (fuzz_replay_test).
-# Fuzzing itself (a clang ASan build of its own, then each target on its corpus) and the soak
-# (8 physical sessions, 20 clients, exports, reconnects) take a machine of their own for minutes:
-# GRASPD_FUZZ_SECONDS=N and GRASPD_SOAK_SECONDS=N add them here, or run scripts/fuzz.sh and scripts/soak.sh.
-if [[ -n "${GRASPD_FUZZ_SECONDS:-}" ]]; then
+# Hardening (docs/hardening.md): ctest replays every fuzz corpus and regression (fuzz_replay_test),
+# and a 2-minute soak (8 physical sessions, 20 clients, exports, reconnects) fails on memory growth
+# above 5% after its warm-up, a lost client or a failed export (GRASPD_SOAK_SECONDS=N for another
+# length, 0 to skip). Fuzzing itself needs a clang ASan build of its own, about as long as the normal
+# build: GRASPD_FUZZ_SECONDS=N adds N s of every target here, or run scripts/fuzz.sh.
+if [[ -n "${GRASPD_FUZZ_SECONDS:-}" && "${GRASPD_FUZZ_SECONDS}" != "0" ]]; then
   echo "test: fuzz targets, $GRASPD_FUZZ_SECONDS s each"
   bash scripts/fuzz.sh all "$GRASPD_FUZZ_SECONDS"
 fi
-if [[ -n "${GRASPD_SOAK_SECONDS:-}" ]]; then
-  echo "test: soak, $GRASPD_SOAK_SECONDS s"
-  bash scripts/soak.sh "$GRASPD_SOAK_SECONDS"
+soak_seconds="${GRASPD_SOAK_SECONDS:-120}"
+if [[ "$soak_seconds" != "0" ]]; then
+  echo "test: soak, $soak_seconds s (scripts/soak.sh)"
+  bash scripts/soak.sh "$soak_seconds"
 fi
 
 # The browser client: its unit tests (Vitest: protocol handling, plot buffers, reconnects), then
