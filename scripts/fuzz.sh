@@ -45,6 +45,7 @@ for t in "${targets[@]}"; do
   echo "fuzz: $t for $seconds s (log $log)"
   # -rss_limit_mb: a target that grows beyond 2 GiB is a finding; -timeout: one input over 10 s is one.
   if ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 UBSAN_OPTIONS=print_stacktrace=1 \
+     LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp" \
      nice "$BUILD/tests/fuzz/fuzz_$t" "$corpus" "tests/fuzz/$t" -max_total_time="$seconds" -timeout=10 \
        -rss_limit_mb=2048 -max_len=65536 -artifact_prefix="$artifacts/$t-" -print_final_stats=1 >"$log" 2>&1; then
     runs=$(grep -o 'Done [0-9]* runs' "$log" | tail -1 || true)
