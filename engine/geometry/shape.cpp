@@ -286,47 +286,47 @@ Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
-SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
-  const std::size_t count = std::min(h.triangles.size(), h.plane_normals.size());
-  if (count == 0) {  // empty hull: behave like a point at the origin
-    const double r = x.norm();
-    return {Vec3::Zero(), r > 0.0 ? Vec3(x / r) : Vec3::UnitZ(), r};
-  }
-  // Pass 1: the plane that x is farthest in front of (inside: all distances <= 0). The planes
-  // that see x (s > 0) are kept with their s on the stack (up to kMaxKept; a larger hull
-  // recomputes s in pass 2): pass 2 then visits only them, in the same order.
-  constexpr std::size_t kMaxKept = 512;
+/// Pass 1 of nearest_hull: the plane that x is farthest in front of (inside: all distances
+/// <= 0). The planes that see x (s > 0) are kept with their s on the stack (up to kMaxKept; a
+/// larger hull recomputes s in pass 2): pass 2 then visits only them, in the same order.
+struct PlanePass {
+  static constexpr std::size_t kMaxKept = 512;
   std::array<double, kMaxKept> kept_s;
   std::array<std::uint32_t, kMaxKept> kept_k;
-  const bool keep = count <= kMaxKept;
+  bool keep = false;
   std::size_t kept = 0;
   double max_plane = -kInf;
   std::size_t max_plane_k = 0;
+};
+
+inline void farthest_plane(const ConvexHull& h, const Vec3& x, std::size_t count, PlanePass& pass) {
+  pass.keep = count <= PlanePass::kMaxKept;
   for (std::size_t k = 0; k < count; ++k) {
     const double s = h.plane_normals[k].dot(x) - h.plane_offsets_m[k];
-    if (s > max_plane) {
-      max_plane = s;
-      max_plane_k = k;
+    if (s > pass.max_plane) {
+      pass.max_plane = s;
+      pass.max_plane_k = k;
     }
-    if (keep) {  // written always, kept when s > 0: no branch on the sign of s
-      kept_s[kept] = s;
-      kept_k[kept] = static_cast<std::uint32_t>(k);
-      kept += s > 0.0 ? 1 : 0;
+    if (pass.keep) {  // written always, kept when s > 0: no branch on the sign of s
+      pass.kept_s[pass.kept] = s;
+      pass.kept_k[pass.kept] = static_cast<std::uint32_t>(k);
+      pass.kept += s > 0.0 ? 1 : 0;
     }
   }
-  if (max_plane <= 0.0) {  // inside: the nearest plane
-    const Vec3& n = h.plane_normals[max_plane_k];
-    return {x - max_plane * n, n, max_plane};
-  }
-  // Pass 2, outside: the closest point lies on a face whose plane sees x (s > 0), at least s
-  // away. Starting with the most facing triangle usually leaves nothing else to test.
+}
+
+/// Pass 2 of nearest_hull, outside: the closest point found so far over the hull's triangles.
+struct NearestTriangle {
+  const ConvexHull& h;
+  const Vec3& x;
+  bool spheres;
   double best_sq = kInf;
   double best_d = kInf;
   Vec3 best_o = Vec3::Zero();
   std::size_t best_k = 0;
   bool best_interior = false;
-  const bool spheres = h.triangle_spheres_m.size() == count;
-  const auto try_triangle = [&](std::size_t k) {
+
+  void try_triangle(std::size_t k) {
     const Eigen::Vector3i& t = h.triangles[k];
     bool interior = false;
     const Vec3 o = closest_on_triangle(x, h.vertices_m[static_cast<std::size_t>(t[0])],
@@ -340,8 +340,9 @@ SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
       best_k = k;
       best_interior = interior;
     }
-  };
-  const auto consider = [&](std::size_t k, double s) {
+  }
+  /// Triangle k, whose plane sees x at distance s: tested unless it cannot be nearer.
+  void consider(std::size_t k, double s) {
     if (s * s >= best_sq) return;
     if (spheres) {  // the triangle is at least |x - c| - radius away
       const Eigen::Vector4d& ball = h.triangle_spheres_m[k];
@@ -349,31 +350,52 @@ SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
       if ((x - ball.head<3>()).squaredNorm() >= reach * reach) return;
     }
     try_triangle(k);
-  };
-  try_triangle(max_plane_k);
-  if (keep) {
-    for (std::size_t i = 0; i < kept; ++i)
-      if (kept_k[i] != max_plane_k) consider(kept_k[i], kept_s[i]);
+  }
+  /// The surface point of the nearest triangle.
+  SurfacePoint result() const {
+    if (best_interior) {  // on a face: the exact projection onto its plane
+      const Vec3& n = h.plane_normals[best_k];
+      const double s = n.dot(x) - h.plane_offsets_m[best_k];
+      return {x - s * n, n, s};
+    }
+    const Vec3 d = x - best_o;
+    const double l = d.norm();
+    // On an edge or a vertex. When x is so close that rounding dominates x - o, the face normal
+    // (which lies in the normal cone there) is the reliable direction.
+    if (!(l > 64.0 * kEps * std::max(x.lpNorm<Eigen::Infinity>(), best_o.lpNorm<Eigen::Infinity>()))) {
+      return make_point(x, best_o, h.plane_normals[best_k]);
+    }
+    return {best_o, d / l, l};
+  }
+};
+
+SurfacePoint nearest_hull(const ConvexHull& h, const Vec3& x) {
+  const std::size_t count = std::min(h.triangles.size(), h.plane_normals.size());
+  if (count == 0) {  // empty hull: behave like a point at the origin
+    const double r = x.norm();
+    return {Vec3::Zero(), r > 0.0 ? Vec3(x / r) : Vec3::UnitZ(), r};
+  }
+  PlanePass pass;
+  farthest_plane(h, x, count, pass);
+  if (pass.max_plane <= 0.0) {  // inside: the nearest plane
+    const Vec3& n = h.plane_normals[pass.max_plane_k];
+    return {x - pass.max_plane * n, n, pass.max_plane};
+  }
+  // Outside: the closest point lies on a face whose plane sees x (s > 0), at least s away.
+  // Starting with the most facing triangle usually leaves nothing else to test.
+  NearestTriangle search{h, x, h.triangle_spheres_m.size() == count};
+  search.try_triangle(pass.max_plane_k);
+  if (pass.keep) {
+    for (std::size_t i = 0; i < pass.kept; ++i)
+      if (pass.kept_k[i] != pass.max_plane_k) search.consider(pass.kept_k[i], pass.kept_s[i]);
   } else {
     for (std::size_t k = 0; k < count; ++k) {
-      if (k == max_plane_k) continue;
+      if (k == pass.max_plane_k) continue;
       const double s = h.plane_normals[k].dot(x) - h.plane_offsets_m[k];
-      if (s > 0.0) consider(k, s);
+      if (s > 0.0) search.consider(k, s);
     }
   }
-  if (best_interior) {  // on a face: the exact projection onto its plane
-    const Vec3& n = h.plane_normals[best_k];
-    const double s = n.dot(x) - h.plane_offsets_m[best_k];
-    return {x - s * n, n, s};
-  }
-  const Vec3 d = x - best_o;
-  const double l = d.norm();
-  // On an edge or a vertex. When x is so close that rounding dominates x - o, the face normal
-  // (which lies in the normal cone there) is the reliable direction.
-  if (!(l > 64.0 * kEps * std::max(x.lpNorm<Eigen::Infinity>(), best_o.lpNorm<Eigen::Infinity>()))) {
-    return make_point(x, best_o, h.plane_normals[best_k]);
-  }
-  return {best_o, d / l, l};
+  return search.result();
 }
 
 /// Volume, first moment and second moment (integral of x x^T) of a closed triangulated
@@ -420,8 +442,9 @@ Mat3 inertia_from_second(const Mat3& second, double volume, double mass) {
 Mat3 diag(double xx, double yy, double zz) { return Vec3(xx, yy, zz).asDiagonal(); }
 
 
-/// Convex hull; `source` receives, for each hull vertex, its index in `points`.
-ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* source) {
+/// The points as qhull's coordinates (x, y, z each), checked finite; returns the diameter of
+/// their bounding box.
+double hull_input(const std::vector<Vec3>& points, std::vector<coordT>& coords) {
   if (points.size() < 4) {
     throw std::invalid_argument("convex_hull: need at least 4 points, got " +
                                 std::to_string(points.size()));
@@ -431,7 +454,6 @@ ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* s
   }
   Vec3 lo = points.front();
   Vec3 hi = points.front();
-  std::vector<coordT> coords;
   coords.reserve(points.size() * 3);
   for (const Vec3& p : points) {
     if (!p.allFinite()) throw std::invalid_argument("convex_hull: non-finite point");
@@ -443,6 +465,64 @@ ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* s
   if (!(diameter > 0.0)) {
     throw std::invalid_argument("convex_hull: degenerate input (all points coincide)");
   }
+  return diameter;
+}
+
+/// Adds qhull's triangle `facet` to `hull` (counter-clockwise seen from outside), unless it has
+/// zero area; `remap` takes an input point to its hull vertex (-1: not yet one).
+void add_hull_facet(qhT* qh, facetT* facet, const std::vector<Vec3>& points, double min_area2,
+                    std::vector<int>& remap, std::vector<int>* source, ConvexHull& hull) {
+  std::array<Vec3, 3> corner;
+  std::array<int, 3> id{};
+  int n_vertices = 0;
+  vertexT* vertex = nullptr;
+  vertexT** vertexp = nullptr;
+  FOREACHvertex_(facet->vertices) {
+    if (n_vertices < 3) {
+      id[static_cast<std::size_t>(n_vertices)] = qh_pointid(qh, vertex->point);
+    }
+    ++n_vertices;
+  }
+  if (n_vertices != 3) return;  // cannot happen with 'Qt'
+  for (std::size_t i = 0; i < 3; ++i) corner[i] = points[static_cast<std::size_t>(id[i])];
+  const Vec3 normal(facet->normal[0], facet->normal[1], facet->normal[2]);
+  const Vec3 cross = (corner[1] - corner[0]).cross(corner[2] - corner[0]);
+  if (cross.norm() <= min_area2) return;  // zero-area triangle from the triangulation
+  if (cross.dot(normal) < 0.0) std::swap(id[1], id[2]);
+  Eigen::Vector3i tri;
+  for (std::size_t i = 0; i < 3; ++i) {
+    int& slot = remap[static_cast<std::size_t>(id[i])];
+    if (slot < 0) {
+      slot = static_cast<int>(hull.vertices_m.size());
+      hull.vertices_m.push_back(points[static_cast<std::size_t>(id[i])]);
+      if (source != nullptr) source->push_back(id[i]);
+    }
+    tri[static_cast<int>(i)] = slot;
+  }
+  hull.triangles.push_back(tri);
+  hull.plane_normals.push_back(normal.normalized());
+  hull.plane_offsets_m.push_back(-facet->offset / normal.norm());
+}
+
+/// A bounding sphere of each triangle (nearest_hull's pruning), inflated against rounding.
+void add_triangle_spheres(double diameter, ConvexHull& hull) {
+  for (const Eigen::Vector3i& t : hull.triangles) {
+    const Vec3& a = hull.vertices_m[static_cast<std::size_t>(t[0])];
+    const Vec3& b = hull.vertices_m[static_cast<std::size_t>(t[1])];
+    const Vec3& c = hull.vertices_m[static_cast<std::size_t>(t[2])];
+    const Vec3 centre = (a + b + c) / 3.0;
+    const double radius = std::sqrt(std::max(
+        {(a - centre).squaredNorm(), (b - centre).squaredNorm(), (c - centre).squaredNorm()}));
+    // Inflated against rounding: the sphere must contain the triangle.
+    hull.triangle_spheres_m.emplace_back(centre.x(), centre.y(), centre.z(),
+                                         radius * (1.0 + 1e-9) + 1e-15 * diameter);
+  }
+}
+
+/// Convex hull; `source` receives, for each hull vertex, its index in `points`.
+ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* source) {
+  std::vector<coordT> coords;
+  const double diameter = hull_input(points, coords);
 
   QhullRun run;
   qhT* qh = run.qh();
@@ -462,48 +542,9 @@ ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* s
   facetT* facet = nullptr;
   FORALLfacets {
     if (facet->upperdelaunay) continue;
-    std::array<Vec3, 3> corner;
-    std::array<int, 3> id{};
-    int n_vertices = 0;
-    vertexT* vertex = nullptr;
-    vertexT** vertexp = nullptr;
-    FOREACHvertex_(facet->vertices) {
-      if (n_vertices < 3) {
-        id[static_cast<std::size_t>(n_vertices)] = qh_pointid(qh, vertex->point);
-      }
-      ++n_vertices;
-    }
-    if (n_vertices != 3) continue;  // cannot happen with 'Qt'
-    for (std::size_t i = 0; i < 3; ++i) corner[i] = points[static_cast<std::size_t>(id[i])];
-    const Vec3 normal(facet->normal[0], facet->normal[1], facet->normal[2]);
-    const Vec3 cross = (corner[1] - corner[0]).cross(corner[2] - corner[0]);
-    if (cross.norm() <= min_area2) continue;  // zero-area triangle from the triangulation
-    if (cross.dot(normal) < 0.0) std::swap(id[1], id[2]);
-    Eigen::Vector3i tri;
-    for (std::size_t i = 0; i < 3; ++i) {
-      int& slot = remap[static_cast<std::size_t>(id[i])];
-      if (slot < 0) {
-        slot = static_cast<int>(hull.vertices_m.size());
-        hull.vertices_m.push_back(points[static_cast<std::size_t>(id[i])]);
-        if (source != nullptr) source->push_back(id[i]);
-      }
-      tri[static_cast<int>(i)] = slot;
-    }
-    hull.triangles.push_back(tri);
-    hull.plane_normals.push_back(normal.normalized());
-    hull.plane_offsets_m.push_back(-facet->offset / normal.norm());
+    add_hull_facet(qh, facet, points, min_area2, remap, source, hull);
   }
-  for (const Eigen::Vector3i& t : hull.triangles) {
-    const Vec3& a = hull.vertices_m[static_cast<std::size_t>(t[0])];
-    const Vec3& b = hull.vertices_m[static_cast<std::size_t>(t[1])];
-    const Vec3& c = hull.vertices_m[static_cast<std::size_t>(t[2])];
-    const Vec3 centre = (a + b + c) / 3.0;
-    const double radius = std::sqrt(std::max(
-        {(a - centre).squaredNorm(), (b - centre).squaredNorm(), (c - centre).squaredNorm()}));
-    // Inflated against rounding: the sphere must contain the triangle.
-    hull.triangle_spheres_m.emplace_back(centre.x(), centre.y(), centre.z(),
-                                         radius * (1.0 + 1e-9) + 1e-15 * diameter);
-  }
+  add_triangle_spheres(diameter, hull);
   const double volume = solid_moments(hull.vertices_m, hull.triangles).volume;
   if (hull.triangles.size() < 4 || !(volume > 1e-10 * diameter * diameter * diameter)) {
     throw std::invalid_argument("convex_hull: degenerate input (the points are (nearly) coplanar)");
@@ -837,29 +878,17 @@ void decompose_loaded_mesh(LoadedMesh& out, const std::vector<int>& weld) {
   out.parts.second_moment_m5 = orientation * m.second;
 }
 
-}  // namespace
+std::runtime_error mesh_error(const std::string& path, const std::string& what) {
+  return std::runtime_error(path + ": " + what);
+}
 
-LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
-  const auto fail = [&path](const std::string& what) { return std::runtime_error(path + ": " + what); };
-  if (!(std::isfinite(scale) && scale > 0.0)) throw fail("the scale must be positive and finite");
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw fail("file not found");
-  if (!std::filesystem::is_regular_file(path, ec)) throw fail("not a regular file");
-
-  Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                  aiProcess_PreTransformVertices | aiProcess_SortByPType);
-  if (scene == nullptr) {
-    throw fail(std::string("cannot read the mesh: ") + importer.GetErrorString());
-  }
-
-  LoadedMesh out;
+/// The triangles of every mesh of the scene (faces of three indices), and the vertices of the
+/// meshes that have triangles, scaled.
+void read_triangles(const aiScene& scene, double scale, const std::string& path, LoadedMesh& out) {
   std::vector<Vec3>& vertices = out.render_vertices_m;
   std::vector<Eigen::Vector3i>& triangles = out.render_triangles;
-  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
-    const aiMesh* mesh = scene->mMeshes[mi];
+  for (unsigned mi = 0; mi < scene.mNumMeshes; ++mi) {
+    const aiMesh* mesh = scene.mMeshes[mi];
     if (mesh == nullptr || mesh->mVertices == nullptr) continue;
     const auto base = static_cast<int>(vertices.size());
     bool any = false;
@@ -868,7 +897,7 @@ LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
       if (f.mNumIndices != 3) continue;
       if (f.mIndices[0] >= mesh->mNumVertices || f.mIndices[1] >= mesh->mNumVertices ||
           f.mIndices[2] >= mesh->mNumVertices) {
-        throw fail("a triangle refers to a missing vertex");
+        throw mesh_error(path, "a triangle refers to a missing vertex");
       }
       triangles.emplace_back(base + static_cast<int>(f.mIndices[0]),
                              base + static_cast<int>(f.mIndices[1]),
@@ -880,19 +909,28 @@ LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
       const aiVector3D& v = mesh->mVertices[vi];
       const Vec3 p = scale * Vec3(v.x, v.y, v.z);
       if (!p.allFinite()) {
-        throw fail("non-finite vertex coordinate (mesh " + std::to_string(mi) + ", vertex " +
-                   std::to_string(vi) + ")");
+        throw mesh_error(path, "non-finite vertex coordinate (mesh " + std::to_string(mi) + ", vertex " +
+                                   std::to_string(vi) + ")");
       }
       vertices.push_back(p);
     }
   }
-  if (triangles.empty()) throw fail("no triangles in the file");
+  if (triangles.empty()) throw mesh_error(path, "no triangles in the file");
+}
 
-  // The hull of the vertices that triangles use.
-  std::vector<char> used(vertices.size(), 0);
-  for (const Eigen::Vector3i& t : triangles) {
+/// The vertices that triangles use (1) and the others (0).
+std::vector<char> used_vertices(const LoadedMesh& out) {
+  std::vector<char> used(out.render_vertices_m.size(), 0);
+  for (const Eigen::Vector3i& t : out.render_triangles) {
     for (int i = 0; i < 3; ++i) used[static_cast<std::size_t>(t[i])] = 1;
   }
+  return used;
+}
+
+/// The hull of the used vertices, centred on its centroid (the vertices with it); returns, for
+/// each hull vertex, the mesh vertex it came from.
+std::vector<int> hull_of_used(const std::vector<char>& used, const std::string& path, LoadedMesh& out) {
+  std::vector<Vec3>& vertices = out.render_vertices_m;
   std::vector<Vec3> points;
   std::vector<int> point_vertex;
   for (std::size_t i = 0; i < vertices.size(); ++i) {
@@ -905,26 +943,31 @@ LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
   try {
     out.hull = convex_hull_impl(points, &hull_source);
   } catch (const std::invalid_argument& e) {
-    throw fail(std::string("degenerate mesh (flat, or fewer than 4 distinct points): ") + e.what());
+    throw mesh_error(path, std::string("degenerate mesh (flat, or fewer than 4 distinct points): ") + e.what());
   }
   out.centroid_offset_m = centre_hull(out.hull);
   for (Vec3& v : vertices) v -= out.centroid_offset_m;
+  for (int& s : hull_source) s = point_vertex[static_cast<std::size_t>(s)];
+  return hull_source;
+}
 
-  // Convexity: every used vertex lies on the hull surface ...
-  const std::vector<int> weld = weld_by_position(vertices);
+/// Whether the mesh lies on its hull's surface: every used vertex that is not a hull vertex (by
+/// position), and every triangle's centroid (to 0.1% of the size: a non-planar quad of a
+/// tessellated curved surface may bend in by less; an inner wall whose corners all lie on hull
+/// faces, an L's inner corner on its top and bottom faces, is caught here, open or closed).
+bool on_hull_surface(const LoadedMesh& out, const std::vector<char>& used, const std::vector<int>& weld,
+                     const std::vector<int>& hull_vertex_source) {
+  const std::vector<Vec3>& vertices = out.render_vertices_m;
   std::vector<char> on_hull_vertex(vertices.size(), 0);
   {
     std::vector<char> hull_position(vertices.size(), 0);
-    for (const int s : hull_source) {
-      hull_position[static_cast<std::size_t>(weld[static_cast<std::size_t>(
-          point_vertex[static_cast<std::size_t>(s)])])] = 1;
-    }
+    for (const int v : hull_vertex_source) hull_position[static_cast<std::size_t>(weld[static_cast<std::size_t>(v)])] = 1;
     for (std::size_t i = 0; i < vertices.size(); ++i) {
       on_hull_vertex[i] = hull_position[static_cast<std::size_t>(weld[i])];
     }
   }
   const double tolerance = 1e-6 * bounding_radius_m(out.hull);
-  const auto on_hull_surface = [&](const Vec3& x_m, double tolerance_m) {
+  const auto on_surface_at = [&](const Vec3& x_m, double tolerance_m) {
     double max_plane = -kInf;
     for (std::size_t k = 0; k < out.hull.plane_normals.size(); ++k)
       max_plane = std::max(max_plane, out.hull.plane_normals[k].dot(x_m) - out.hull.plane_offsets_m[k]);
@@ -933,22 +976,46 @@ LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
   bool on_surface = true;
   for (std::size_t i = 0; i < vertices.size() && on_surface; ++i) {
     if (used[i] == 0 || on_hull_vertex[i] != 0) continue;
-    on_surface = on_hull_surface(vertices[i], tolerance);
+    on_surface = on_surface_at(vertices[i], tolerance);
   }
-  // ... and so does every triangle (its centroid, to 0.1% of the size: a non-planar quad of a
-  // tessellated curved surface may bend in by less): an inner wall whose corners all lie on hull
-  // faces (an L's inner corner lies on its top and bottom faces) is caught here, open or closed.
   const double face_tolerance = 1e-3 * bounding_radius_m(out.hull);
-  for (std::size_t t = 0; t < triangles.size() && on_surface; ++t) {
-    const Eigen::Vector3i& tri = triangles[t];
-    on_surface = on_hull_surface((vertices[static_cast<std::size_t>(tri[0])] + vertices[static_cast<std::size_t>(tri[1])] +
-                                  vertices[static_cast<std::size_t>(tri[2])]) / 3.0, face_tolerance);
+  for (std::size_t t = 0; t < out.render_triangles.size() && on_surface; ++t) {
+    const Eigen::Vector3i& tri = out.render_triangles[t];
+    on_surface = on_surface_at((vertices[static_cast<std::size_t>(tri[0])] + vertices[static_cast<std::size_t>(tri[1])] +
+                                vertices[static_cast<std::size_t>(tri[2])]) / 3.0, face_tolerance);
   }
-  // ... and, when the mesh is closed, it fills the hull.
-  out.was_closed = is_closed_oriented(triangles, weld);
+  return on_surface;
+}
+
+}  // namespace
+
+LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
+  if (!(std::isfinite(scale) && scale > 0.0)) throw mesh_error(path, "the scale must be positive and finite");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw mesh_error(path, "file not found");
+  if (!std::filesystem::is_regular_file(path, ec)) throw mesh_error(path, "not a regular file");
+
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  if (scene == nullptr) {
+    throw mesh_error(path, std::string("cannot read the mesh: ") + importer.GetErrorString());
+  }
+
+  LoadedMesh out;
+  read_triangles(*scene, scale, path, out);
+  const std::vector<char> used = used_vertices(out);
+  const std::vector<int> hull_vertex_source = hull_of_used(used, path, out);
+
+  // Convexity: the mesh lies on the hull's surface and, when it is closed, fills the hull.
+  const std::vector<int> weld = weld_by_position(out.render_vertices_m);
+  const bool on_surface = on_hull_surface(out, used, weld, hull_vertex_source);
+  out.was_closed = is_closed_oriented(out.render_triangles, weld);
   out.hull_volume_ratio = 1.0;
   if (out.was_closed) {
-    const double mesh_volume = std::abs(solid_moments(vertices, triangles).volume);
+    const double mesh_volume = std::abs(solid_moments(out.render_vertices_m, out.render_triangles).volume);
     out.hull_volume_ratio = mesh_volume / hull_volume(out.hull);
   }
   out.was_convex = on_surface && (!out.was_closed || out.hull_volume_ratio > 0.999);

@@ -265,6 +265,104 @@ struct DistanceBound {
   }
 };
 
+constexpr double kClearanceZone_m = 0.005;  // rows start this far above their margin
+constexpr double kClearanceDamping = 1e-2;  // of J J^T: rows of neighbouring spheres are alike
+using ClearanceRow = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxPlannerColumns>;
+
+/// Where the clearance task looks: the object, its distance bound and how far from it a sphere
+/// can need a row.
+struct ClearanceReach {
+  const Pose& world_T_object;
+  Pose object_T_world;
+  const DistanceBound& bound;
+  double reach_m;
+
+  Vec3 centre(const PlannerData& data, const ClearanceSphere& sphere) const {
+    return Vec3(data.kin.world_T_link[static_cast<size_t>(sphere.link)] * sphere.centre_link_m);
+  }
+  bool in_reach(const ClearanceSphere& sphere, const Vec3& centre) const {
+    return (centre - world_T_object.translation_m).norm() <= reach_m + sphere.radius_m;
+  }
+};
+
+/// The exact query is skipped for a sphere whose gap bound leaves it above its zone and above
+/// the smallest gap so far (so clearance_min_gap_m stays exact). The smallest gap is seeded by
+/// the non-pad sphere of the smallest bound, whose query is kept (`seed_sp`) for its turn in the
+/// loop. Returns the seed's index (data.clearance_spheres.size(): none).
+std::size_t seed_clearance_gap(const ObjectModel& object, const ClearanceReach& reach, PlannerData& data,
+                               SurfacePoint& seed_sp) {
+  std::size_t seed = data.clearance_spheres.size();
+  data.clearance_min_gap_m = std::numeric_limits<double>::infinity();
+  if (!reach.bound.useful) return seed;
+  double seed_lower = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < data.clearance_spheres.size(); ++i) {
+    const ClearanceSphere& sphere = data.clearance_spheres[i];
+    if (sphere.on_pad_link) continue;
+    const Vec3 centre = reach.centre(data, sphere);
+    if (!reach.in_reach(sphere, centre)) continue;
+    const double lower = reach.bound.lower(reach.object_T_world * centre) - sphere.radius_m;
+    if (lower < seed_lower) {
+      seed_lower = lower;
+      seed = i;
+    }
+  }
+  if (seed < data.clearance_spheres.size()) {
+    const ClearanceSphere& sphere = data.clearance_spheres[seed];
+    seed_sp = nearest_surface_point(object.shape, reach.object_T_world * reach.centre(data, sphere));
+    data.clearance_min_gap_m = seed_sp.signed_distance_m - sphere.radius_m;
+  }
+  return seed;
+}
+
+/// The row d(gap)/dq of a sphere at `centre` whose nearest object normal is `normal` (world):
+/// its finger columns, then the palm's translation (scaled by L) and rotation.
+void clearance_row(const Model& model, const ClearanceSphere& sphere, const Vec3& centre, const Vec3& normal,
+                   const Vec3& palm, double L, int m_theta, const PlannerData& data, ClearanceRow& row) {
+  const RobotModel& robot = model.robot;
+  row.setZero();
+  for (int c = 0; c < m_theta; ++c) {
+    if (!(sphere.columns & (1u << c))) continue;
+    const int j = robot.dof_joints[static_cast<size_t>(model.hand.finger_dofs[static_cast<size_t>(c)])];
+    const Vec3& axis = data.kin.joint_axis_world[static_cast<size_t>(j)];
+    row[c] = robot.joints[static_cast<size_t>(j)].type == JointType::Prismatic
+                 ? normal.dot(axis)
+                 : normal.dot(axis.cross(centre - data.kin.joint_origin_world_m[static_cast<size_t>(j)]));
+  }
+  row.segment<3>(m_theta) = normal * L;
+  row.segment<3>(m_theta + 3) = (centre - palm).cross(normal);
+}
+
+/// Puts a row into the next free slot, or over the least urgent row when full (unless it is the
+/// least urgent itself). `rows` counts the slots in use.
+void add_clearance_row(const ClearanceRow& row, double wanted, double gap_over_margin, int n, int& rows,
+                       PlannerData& data) {
+  int slot = rows;
+  if (rows == kMaxClearanceRows) {
+    slot = 0;
+    for (int r = 1; r < rows; ++r)
+      if (data.clearance_gap[r] > data.clearance_gap[slot]) slot = r;
+    if (data.clearance_gap[slot] <= gap_over_margin) return;
+  }
+  data.clearance_J.row(slot).head(n) = row;
+  data.clearance_rhs[slot] = wanted;
+  data.clearance_gap[slot] = gap_over_margin;
+  if (slot == rows) ++rows;
+}
+
+/// step += J^+ (rhs - J step) over the clearance rows (damped least norm).
+void solve_clearance(int rows, int n, PlannerData& data) {
+  const auto J = data.clearance_J.topLeftCorner(rows, n);
+  data.clearance_JJt.resize(rows, rows);
+  data.clearance_JJt.noalias() = J * J.transpose();
+  data.clearance_JJt.diagonal().array() += kClearanceDamping * kClearanceDamping;
+  ClearanceVector residual = data.clearance_rhs.head(rows);
+  residual.noalias() -= J * data.step;
+  const Eigen::LLT<ClearanceSquare> llt(data.clearance_JJt);
+  const ClearanceVector x = llt.solve(residual);
+  data.clearance_fix.noalias() = J.transpose() * x;
+  data.step += data.clearance_fix;
+}
+
 /// The link-clearance task, above the contact and null-space terms: every clearance sphere whose
 /// gap to the object is below its margin (or closing in on it faster than an exponential approach
 /// at gamma_c) gets a row d(gap)/dq; the step is changed within the least norm so that each row
@@ -273,102 +371,40 @@ struct DistanceBound {
 /// -grip_search_depth_m for the rest of a pad's link (it may press as far as the pad aims).
 void apply_link_clearance(const Model& model, const Params& params, const ObjectModel& object,
                           const Pose& world_T_object, const HandConfiguration& q, PlannerData& data) {
-  constexpr double kZone_m = 0.005;       // rows start this far above their margin
-  constexpr double kDamping = 1e-2;       // of J J^T: rows of neighbouring spheres are alike
   const auto m_theta = static_cast<int>(q.theta_rad.size());
   const int n = m_theta + 6;
   const double L = params.length_scale_m, dt = params.dt_s;
   const DistanceBound bound(object.shape);
-  const double reach_m = bound.radius_m + kZone_m + params.link_clearance_m;
-  const Pose object_T_world = world_T_object.inverse();
+  const double reach_m = bound.radius_m + kClearanceZone_m + params.link_clearance_m;
+  const ClearanceReach reach{world_T_object, world_T_object.inverse(), bound, reach_m};
   const Vec3& palm = q.world_T_palm.translation_m;
-  const RobotModel& robot = model.robot;
-  const auto sphere_centre = [&](const ClearanceSphere& sphere) {
-    return Vec3(data.kin.world_T_link[static_cast<size_t>(sphere.link)] * sphere.centre_link_m);
-  };
-  const auto in_reach = [&](const ClearanceSphere& sphere, const Vec3& centre) {
-    return (centre - world_T_object.translation_m).norm() <= reach_m + sphere.radius_m;
-  };
-  // The exact query is skipped for a sphere whose gap bound leaves it above its zone and above
-  // the smallest gap so far (so clearance_min_gap_m stays exact). The smallest gap is seeded by
-  // the non-pad sphere of the smallest bound, whose query is kept for its turn in the loop.
-  std::size_t seed = data.clearance_spheres.size();
   SurfacePoint seed_sp;
-  data.clearance_min_gap_m = std::numeric_limits<double>::infinity();
-  if (bound.useful) {
-    double seed_lower = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < data.clearance_spheres.size(); ++i) {
-      const ClearanceSphere& sphere = data.clearance_spheres[i];
-      if (sphere.on_pad_link) continue;
-      const Vec3 centre = sphere_centre(sphere);
-      if (!in_reach(sphere, centre)) continue;
-      const double lower = bound.lower(object_T_world * centre) - sphere.radius_m;
-      if (lower < seed_lower) {
-        seed_lower = lower;
-        seed = i;
-      }
-    }
-    if (seed < data.clearance_spheres.size()) {
-      const ClearanceSphere& sphere = data.clearance_spheres[seed];
-      seed_sp = nearest_surface_point(object.shape, object_T_world * sphere_centre(sphere));
-      data.clearance_min_gap_m = seed_sp.signed_distance_m - sphere.radius_m;
-    }
-  }
+  const std::size_t seed = seed_clearance_gap(object, reach, data, seed_sp);
   int rows = 0;
   for (std::size_t i = 0; i < data.clearance_spheres.size(); ++i) {
     const ClearanceSphere& sphere = data.clearance_spheres[i];
-    const Vec3 centre = sphere_centre(sphere);
-    if (!in_reach(sphere, centre)) continue;
+    const Vec3 centre = reach.centre(data, sphere);
+    if (!reach.in_reach(sphere, centre)) continue;
     const double margin = sphere.on_pad_link ? -params.grip_search_depth_m : params.link_clearance_m;
-    const Vec3 x = object_T_world * centre;
+    const Vec3 x = reach.object_T_world * centre;
     if (i != seed && bound.useful) {
       const double lower = bound.lower(x) - sphere.radius_m;
-      if (lower >= margin + kZone_m && (sphere.on_pad_link || lower >= data.clearance_min_gap_m)) continue;
+      if (lower >= margin + kClearanceZone_m && (sphere.on_pad_link || lower >= data.clearance_min_gap_m)) continue;
     }
     const SurfacePoint sp = i == seed ? seed_sp : nearest_surface_point(object.shape, x);
     const double gap = sp.signed_distance_m - sphere.radius_m;
     if (!sphere.on_pad_link) data.clearance_min_gap_m = std::min(data.clearance_min_gap_m, gap);
-    if (gap >= margin + kZone_m) continue;
+    if (gap >= margin + kClearanceZone_m) continue;
     const Vec3 normal = world_T_object.rotation * sp.normal;
-    Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxPlannerColumns> row(n);
-    row.setZero();
-    for (int c = 0; c < m_theta; ++c) {
-      if (!(sphere.columns & (1u << c))) continue;
-      const int j = robot.dof_joints[static_cast<size_t>(model.hand.finger_dofs[static_cast<size_t>(c)])];
-      const Vec3& axis = data.kin.joint_axis_world[static_cast<size_t>(j)];
-      row[c] = robot.joints[static_cast<size_t>(j)].type == JointType::Prismatic
-                   ? normal.dot(axis)
-                   : normal.dot(axis.cross(centre - data.kin.joint_origin_world_m[static_cast<size_t>(j)]));
-    }
-    row.segment<3>(m_theta) = normal * L;
-    row.segment<3>(m_theta + 3) = (centre - palm).cross(normal);
+    ClearanceRow row(n);
+    clearance_row(model, sphere, centre, normal, palm, L, m_theta, data, row);
     const double wanted = params.gamma_c_per_s * (margin - gap) * dt;
     if (gap >= margin && row.dot(data.step.transpose()) >= wanted) continue;  // not closing in too fast
-    // Into the next free slot, or over the least urgent row when full.
-    int slot = rows;
-    if (rows == kMaxClearanceRows) {
-      slot = 0;
-      for (int r = 1; r < rows; ++r)
-        if (data.clearance_gap[r] > data.clearance_gap[slot]) slot = r;
-      if (data.clearance_gap[slot] <= gap - margin) continue;
-    }
-    data.clearance_J.row(slot).head(n) = row;
-    data.clearance_rhs[slot] = wanted;
-    data.clearance_gap[slot] = gap - margin;
-    if (slot == rows) ++rows;
+    add_clearance_row(row, wanted, gap - margin, n, rows, data);
   }
   data.clearance_rows = rows;
   if (rows == 0) return;
-  const auto J = data.clearance_J.topLeftCorner(rows, n);
-  data.clearance_JJt.resize(rows, rows);
-  data.clearance_JJt.noalias() = J * J.transpose();
-  data.clearance_JJt.diagonal().array() += kDamping * kDamping;
-  ClearanceVector residual = data.clearance_rhs.head(rows);
-  residual.noalias() -= J * data.step;
-  const Eigen::LLT<ClearanceSquare> llt(data.clearance_JJt);
-  const ClearanceVector x = llt.solve(residual);
-  data.clearance_fix.noalias() = J.transpose() * x;
-  data.step += data.clearance_fix;
+  solve_clearance(rows, n, data);
 }
 
 }  // namespace

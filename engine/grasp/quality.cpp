@@ -177,10 +177,69 @@ double net_wrench_residual(const ContactState& contacts, const Vec3& object_orig
   return min_norm_point(W, f);
 }
 
+namespace {
+
+using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
+using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, 8, 1>;
+constexpr int kMaxSet = 7;  // affinely independent points of R^6
+
+/// Wolfe's corral: the columns of P in use and their convex weights.
+struct Corral {
+  int set[kMaxSet] = {};
+  double lambda[kMaxSet] = {};
+  int s = 0;
+};
+
+/// The affine minimiser over the corral: [Q 1; 1^T 0] [a; mu] = [0; 1], Q_ij = p_i . p_j.
+SmallVec affine_minimiser(const WrenchColumns& P, double scale, const Corral& c) {
+  const int s = c.s;
+  Small M(s + 1, s + 1);
+  SmallVec rhs = SmallVec::Zero(s + 1);
+  for (int a = 0; a < s; ++a) {
+    for (int b = 0; b < s; ++b) M(a, b) = P.col(c.set[a]).dot(P.col(c.set[b]));
+    M(a, a) += 1e-13 * scale;  // affinely dependent sets stay solvable
+    M(a, s) = M(s, a) = 1.0;
+  }
+  M(s, s) = 0.0;
+  rhs[s] = 1.0;
+  return M.fullPivLu().solve(rhs);
+}
+
+/// The minor cycles after point j joined the corral: move towards the affine minimiser until it
+/// lies inside the corral's hull, dropping the points whose weight reaches zero.
+void minor_cycles(const WrenchColumns& P, double scale, Eigen::Index j, Corral& c) {
+  for (int minor = 0; minor < 4 * kMaxSet; ++minor) {
+    const SmallVec sol = affine_minimiser(P, scale, c);
+    bool positive = true;
+    for (int a = 0; a < c.s; ++a) positive = positive && sol[a] > 1e-15;
+    if (positive) {
+      for (int a = 0; a < c.s; ++a) c.lambda[a] = sol[a];
+      break;
+    }
+    double theta = 1.0;
+    for (int a = 0; a < c.s; ++a)
+      if (sol[a] <= 1e-15) theta = std::min(theta, c.lambda[a] / (c.lambda[a] - sol[a]));
+    int kept = 0;
+    for (int a = 0; a < c.s; ++a) {
+      const double l = c.lambda[a] + theta * (sol[a] - c.lambda[a]);
+      if (l > 1e-15) {
+        c.set[kept] = c.set[a];
+        c.lambda[kept] = l;
+        ++kept;
+      }
+    }
+    if (kept == 0) {  // cannot happen in exact arithmetic: keep the newest point
+      c.set[0] = static_cast<int>(j);
+      c.lambda[0] = 1.0;
+      kept = 1;
+    }
+    c.s = kept;
+  }
+}
+
+}  // namespace
+
 double min_norm_point(const WrenchColumns& P, SimplexWeights& f) {
-  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
-  using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, 8, 1>;
-  constexpr int kMaxSet = 7;  // affinely independent points of R^6
   const Eigen::Index n = P.cols();
   f.setZero(n);
   if (n == 0) return 0.0;
@@ -197,66 +256,31 @@ double min_norm_point(const WrenchColumns& P, SimplexWeights& f) {
     return 0.0;
   }
   const double tol = 1e-14 * scale;
-  int set[kMaxSet] = {static_cast<int>(first)};
-  double lambda[kMaxSet] = {1.0};
-  int s = 1;
+  Corral c;
+  c.set[0] = static_cast<int>(first);
+  c.lambda[0] = 1.0;
+  c.s = 1;
   Vec6 x = P.col(first);
   for (int major = 0; major < 4 * kMaxMinNormPoints; ++major) {
     Eigen::Index j = 0;
     (P.transpose() * x).minCoeff(&j);
     if (x.squaredNorm() - x.dot(P.col(j)) <= tol) break;  // x is the nearest point
     bool in_set = false;
-    for (int i = 0; i < s; ++i) in_set = in_set || set[i] == j;
-    if (in_set || s == kMaxSet) break;  // rounding: no further progress
-    set[s] = static_cast<int>(j);
-    lambda[s] = 0.0;
-    ++s;
-    for (int minor = 0; minor < 4 * kMaxSet; ++minor) {
-      // The affine minimiser over the set: [Q 1; 1^T 0] [a; mu] = [0; 1], Q_ij = p_i . p_j.
-      Small M(s + 1, s + 1);
-      SmallVec rhs = SmallVec::Zero(s + 1);
-      for (int a = 0; a < s; ++a) {
-        for (int b = 0; b < s; ++b) M(a, b) = P.col(set[a]).dot(P.col(set[b]));
-        M(a, a) += 1e-13 * scale;  // affinely dependent sets stay solvable
-        M(a, s) = M(s, a) = 1.0;
-      }
-      M(s, s) = 0.0;
-      rhs[s] = 1.0;
-      const SmallVec sol = M.fullPivLu().solve(rhs);
-      bool positive = true;
-      for (int a = 0; a < s; ++a) positive = positive && sol[a] > 1e-15;
-      if (positive) {
-        for (int a = 0; a < s; ++a) lambda[a] = sol[a];
-        break;
-      }
-      double theta = 1.0;
-      for (int a = 0; a < s; ++a)
-        if (sol[a] <= 1e-15) theta = std::min(theta, lambda[a] / (lambda[a] - sol[a]));
-      int kept = 0;
-      for (int a = 0; a < s; ++a) {
-        const double l = lambda[a] + theta * (sol[a] - lambda[a]);
-        if (l > 1e-15) {
-          set[kept] = set[a];
-          lambda[kept] = l;
-          ++kept;
-        }
-      }
-      if (kept == 0) {  // cannot happen in exact arithmetic: keep the newest point
-        set[0] = static_cast<int>(j);
-        lambda[0] = 1.0;
-        kept = 1;
-      }
-      s = kept;
-    }
+    for (int i = 0; i < c.s; ++i) in_set = in_set || c.set[i] == j;
+    if (in_set || c.s == kMaxSet) break;  // rounding: no further progress
+    c.set[c.s] = static_cast<int>(j);
+    c.lambda[c.s] = 0.0;
+    ++c.s;
+    minor_cycles(P, scale, j, c);
     double sum = 0.0;
-    for (int a = 0; a < s; ++a) sum += lambda[a];
+    for (int a = 0; a < c.s; ++a) sum += c.lambda[a];
     x.setZero();
-    for (int a = 0; a < s; ++a) {
-      lambda[a] /= sum;
-      x += lambda[a] * P.col(set[a]);
+    for (int a = 0; a < c.s; ++a) {
+      c.lambda[a] /= sum;
+      x += c.lambda[a] * P.col(c.set[a]);
     }
   }
-  for (int a = 0; a < s; ++a) f[set[a]] = lambda[a];
+  for (int a = 0; a < c.s; ++a) f[c.set[a]] = c.lambda[a];
   return x.norm();
 }
 

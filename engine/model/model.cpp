@@ -233,6 +233,67 @@ void check_urdf_tree(const urdf::ModelInterface& m, const std::string& urdf_path
 
 }  // namespace
 
+namespace {
+
+/// One URDF link: its inertial and its collision and visual geometry.
+LinkModel link_from_urdf(const urdf::Link& ulink, int parent_joint, const std::string& dir,
+                         const std::string& urdf_path, const LoadLimits& limits) {
+  LinkModel link;
+  link.name = ulink.name;
+  link.parent_joint = parent_joint;
+  if (ulink.inertial) {
+    link.mass_kg = ulink.inertial->mass;
+    link.link_T_com = pose_from_urdf(ulink.inertial->origin);
+    link.inertia_kg_m2 = inertia_from_urdf(*ulink.inertial);
+    if (!std::isfinite(link.mass_kg) || link.mass_kg < 0.0 || !link.inertia_kg_m2.allFinite() ||
+        !link.link_T_com.all_finite())
+      fail(urdf_path, "link '" + link.name + "' has a non-finite or negative inertial");
+  }
+  for (const auto& c : ulink.collision_array)
+    if (auto g = geometry_from_urdf(c->geometry, c->origin, dir, urdf_path, link.name, limits)) link.collisions.push_back(*g);
+  for (const auto& v : ulink.visual_array)
+    if (auto g = geometry_from_urdf(v->geometry, v->origin, dir, urdf_path, link.name, limits)) link.visuals.push_back(*g);
+  return link;
+}
+
+/// One URDF joint (the parent joint of a child link): type, origin, axis, limits and damping;
+/// a movable joint gets the robot's next dof.
+JointModel joint_from_urdf(const urdf::Joint& uj, int parent_link, RobotModel& robot, const std::string& urdf_path) {
+  JointModel joint;
+  joint.name = uj.name;
+  joint.parent_link = parent_link;
+  joint.parent_T_joint = pose_from_urdf(uj.parent_to_joint_origin_transform);
+  if (!joint.parent_T_joint.all_finite()) fail(urdf_path, "joint '" + joint.name + "' has a non-finite origin");
+  switch (uj.type) {
+    case urdf::Joint::REVOLUTE:
+    case urdf::Joint::CONTINUOUS: joint.type = JointType::Revolute; break;
+    case urdf::Joint::PRISMATIC: joint.type = JointType::Prismatic; break;
+    case urdf::Joint::FIXED: joint.type = JointType::Fixed; break;
+    default: fail(urdf_path, "joint '" + joint.name + "': only revolute, continuous, prismatic and fixed joints are supported");
+  }
+  if (joint.type == JointType::Fixed) return joint;
+  const Vec3 axis(uj.axis.x, uj.axis.y, uj.axis.z);
+  if (!axis.allFinite() || axis.norm() < 1e-9) fail(urdf_path, "joint '" + joint.name + "' has a zero or non-finite axis");
+  joint.axis = axis.normalized();
+  if (uj.limits) {
+    joint.lower_rad = uj.limits->lower;
+    joint.upper_rad = uj.limits->upper;
+    joint.velocity_limit = uj.limits->velocity;
+    joint.effort_limit = uj.limits->effort;
+  }
+  if (uj.type == urdf::Joint::CONTINUOUS) {
+    joint.lower_rad = -M_PI * 4;
+    joint.upper_rad = M_PI * 4;
+  }
+  if (!(joint.lower_rad <= joint.upper_rad)) fail(urdf_path, "joint '" + joint.name + "' has lower > upper limit");
+  if (uj.dynamics) joint.damping = uj.dynamics->damping;
+  joint.dof = robot.dof_count();
+  robot.dof_joints.push_back(static_cast<int>(robot.joints.size()));
+  return joint;
+}
+
+}  // namespace
+
 RobotModel load_urdf(const std::string& urdf_path, const LoadLimits& limits) {
   if (!fs::exists(urdf_path)) fail(urdf_path, "URDF file not found");
   const std::string xml = read_text_file(urdf_path, limits.max_file_bytes);
@@ -255,21 +316,7 @@ RobotModel load_urdf(const std::string& urdf_path, const LoadLimits& limits) {
     const auto [ulink, parent_joint] = queue[head];
     if (robot.links.size() >= limits.max_links)
       fail(urdf_path, "more than the limit of " + std::to_string(limits.max_links) + " links");
-    LinkModel link;
-    link.name = ulink->name;
-    link.parent_joint = parent_joint;
-    if (ulink->inertial) {
-      link.mass_kg = ulink->inertial->mass;
-      link.link_T_com = pose_from_urdf(ulink->inertial->origin);
-      link.inertia_kg_m2 = inertia_from_urdf(*ulink->inertial);
-      if (!std::isfinite(link.mass_kg) || link.mass_kg < 0.0 || !link.inertia_kg_m2.allFinite() ||
-          !link.link_T_com.all_finite())
-        fail(urdf_path, "link '" + link.name + "' has a non-finite or negative inertial");
-    }
-    for (const auto& c : ulink->collision_array)
-      if (auto g = geometry_from_urdf(c->geometry, c->origin, dir, urdf_path, link.name, limits)) link.collisions.push_back(*g);
-    for (const auto& v : ulink->visual_array)
-      if (auto g = geometry_from_urdf(v->geometry, v->origin, dir, urdf_path, link.name, limits)) link.visuals.push_back(*g);
+    LinkModel link = link_from_urdf(*ulink, parent_joint, dir, urdf_path, limits);
     const int link_index = static_cast<int>(robot.links.size());
     if (parent_joint >= 0) robot.joints[parent_joint].child_link = link_index;
     robot.links.push_back(std::move(link));
@@ -280,38 +327,7 @@ RobotModel load_urdf(const std::string& urdf_path, const LoadLimits& limits) {
                         "a URDF must be a tree, without loops");
       const auto& uj = child->parent_joint;
       if (!uj) fail(urdf_path, "link '" + child->name + "' has no parent joint");
-      JointModel joint;
-      joint.name = uj->name;
-      joint.parent_link = link_index;
-      joint.parent_T_joint = pose_from_urdf(uj->parent_to_joint_origin_transform);
-      if (!joint.parent_T_joint.all_finite()) fail(urdf_path, "joint '" + joint.name + "' has a non-finite origin");
-      switch (uj->type) {
-        case urdf::Joint::REVOLUTE:
-        case urdf::Joint::CONTINUOUS: joint.type = JointType::Revolute; break;
-        case urdf::Joint::PRISMATIC: joint.type = JointType::Prismatic; break;
-        case urdf::Joint::FIXED: joint.type = JointType::Fixed; break;
-        default: fail(urdf_path, "joint '" + joint.name + "': only revolute, continuous, prismatic and fixed joints are supported");
-      }
-      if (joint.type != JointType::Fixed) {
-        const Vec3 axis(uj->axis.x, uj->axis.y, uj->axis.z);
-        if (!axis.allFinite() || axis.norm() < 1e-9) fail(urdf_path, "joint '" + joint.name + "' has a zero or non-finite axis");
-        joint.axis = axis.normalized();
-        if (uj->limits) {
-          joint.lower_rad = uj->limits->lower;
-          joint.upper_rad = uj->limits->upper;
-          joint.velocity_limit = uj->limits->velocity;
-          joint.effort_limit = uj->limits->effort;
-        }
-        if (uj->type == urdf::Joint::CONTINUOUS) {
-          joint.lower_rad = -M_PI * 4;
-          joint.upper_rad = M_PI * 4;
-        }
-        if (!(joint.lower_rad <= joint.upper_rad)) fail(urdf_path, "joint '" + joint.name + "' has lower > upper limit");
-        if (uj->dynamics) joint.damping = uj->dynamics->damping;
-        joint.dof = robot.dof_count();
-        robot.dof_joints.push_back(static_cast<int>(robot.joints.size()));
-      }
-      robot.joints.push_back(joint);
+      robot.joints.push_back(joint_from_urdf(*uj, link_index, robot, urdf_path));
       queue.emplace_back(child, static_cast<int>(robot.joints.size()) - 1);
     }
   }
@@ -390,116 +406,133 @@ ObjectModel object_from_json_value(const json& j, const std::string& base_dir, c
   return obj;
 }
 
-HandModel load_hand(const json& j, const RobotModel& robot, const std::string& file) {
-  HandModel hand;
-  if (!j.contains("palm_link") || !j["palm_link"].is_string()) fail(file, "missing \"palm_link\"");
-  const std::string palm = j["palm_link"].get<std::string>();
-  hand.palm_link = robot.link_index(palm);
-  if (hand.palm_link < 0) fail(file, "palm_link '" + palm + "' is not a link of " + robot.urdf_path);
-  if (j.contains("grasp_centre_palm_m")) hand.grasp_centre_palm_m = vec3_from(j["grasp_centre_palm_m"], "grasp_centre_palm_m", file);
-
-  // Arm dofs: movable joints on the path from the root to the palm.
-  for (int link = hand.palm_link; robot.links[link].parent_joint >= 0;) {
+/// The movable joints (dofs) on the path from the root to the palm, root first.
+std::vector<int> arm_dofs_of(const RobotModel& robot, int palm_link) {
+  std::vector<int> dofs;
+  for (int link = palm_link; robot.links[link].parent_joint >= 0;) {
     const JointModel& joint = robot.joints[robot.links[link].parent_joint];
-    if (joint.dof >= 0) hand.arm_dofs.insert(hand.arm_dofs.begin(), joint.dof);
+    if (joint.dof >= 0) dofs.insert(dofs.begin(), joint.dof);
     link = joint.parent_link;
   }
-  // Which links lie below the palm.
+  return dofs;
+}
+
+/// Which links lie below the palm (the palm included); links are in breadth-first order.
+std::vector<bool> links_below(const RobotModel& robot, int palm_link) {
   std::vector<bool> below(robot.links.size(), false);
-  below[hand.palm_link] = true;
+  below[palm_link] = true;
   for (size_t l = 1; l < robot.links.size(); ++l) {
     const int pj = robot.links[l].parent_joint;
     if (pj >= 0 && below[robot.joints[pj].parent_link]) below[l] = true;
   }
-  std::set<int> finger_dof_set;
-  for (const JointModel& joint : robot.joints)
-    if (joint.dof >= 0 && below[joint.child_link]) finger_dof_set.insert(joint.dof);
+  return below;
+}
 
-  // Fingers: as named in the file, else one per movable chain leaving the palm.
-  if (j.contains("fingers")) {
-    if (!j["fingers"].is_array()) fail(file, "\"fingers\" must be an array");
-    for (const json& f : j["fingers"]) {
-      FingerModel finger;
-      finger.name = f.value("name", std::string("finger") + std::to_string(hand.fingers.size()));
-      if (!f.contains("joints") || !f["joints"].is_array()) fail(file, "finger '" + finger.name + "' needs \"joints\"");
-      for (const json& jn : f["joints"]) {
-        if (!jn.is_string()) fail(file, "finger '" + finger.name + "': joint names must be strings");
-        const int ji = robot.joint_index(jn.get<std::string>());
-        if (ji < 0) fail(file, "finger '" + finger.name + "': joint '" + jn.get<std::string>() + "' is not in the URDF");
-        const int dof = robot.joints[ji].dof;
-        if (dof < 0 || !finger_dof_set.count(dof))
-          fail(file, "finger '" + finger.name + "': joint '" + jn.get<std::string>() + "' is not a movable joint below the palm");
-        finger.dofs.push_back(dof);
-        hand.finger_dofs.push_back(dof);
-      }
-      hand.fingers.push_back(std::move(finger));
+/// The fingers as the hand file names them ("fingers": [{name, joints}]); each movable joint
+/// below the palm exactly once.
+void fingers_from_file(const json& fingers, const RobotModel& robot, const std::set<int>& finger_dof_set,
+                       const std::string& file, HandModel& hand) {
+  if (!fingers.is_array()) fail(file, "\"fingers\" must be an array");
+  for (const json& f : fingers) {
+    FingerModel finger;
+    finger.name = f.value("name", std::string("finger") + std::to_string(hand.fingers.size()));
+    if (!f.contains("joints") || !f["joints"].is_array()) fail(file, "finger '" + finger.name + "' needs \"joints\"");
+    for (const json& jn : f["joints"]) {
+      if (!jn.is_string()) fail(file, "finger '" + finger.name + "': joint names must be strings");
+      const int ji = robot.joint_index(jn.get<std::string>());
+      if (ji < 0) fail(file, "finger '" + finger.name + "': joint '" + jn.get<std::string>() + "' is not in the URDF");
+      const int dof = robot.joints[ji].dof;
+      if (dof < 0 || !finger_dof_set.count(dof))
+        fail(file, "finger '" + finger.name + "': joint '" + jn.get<std::string>() + "' is not a movable joint below the palm");
+      finger.dofs.push_back(dof);
+      hand.finger_dofs.push_back(dof);
     }
-    if (hand.finger_dofs.size() != finger_dof_set.size())
-      fail(file, "\"fingers\" must list every movable joint below the palm exactly once");
-  } else {
-    for (const JointModel& joint : robot.joints) {
-      if (joint.parent_link != hand.palm_link) continue;
-      FingerModel finger;
-      finger.name = robot.links[joint.child_link].name;
-      std::function<void(int)> walk = [&](int link) {
-        for (const JointModel& jj : robot.joints)
-          if (jj.parent_link == link) {
-            if (jj.dof >= 0) finger.dofs.push_back(jj.dof);
-            walk(jj.child_link);
-          }
-      };
-      if (joint.dof >= 0) finger.dofs.push_back(joint.dof);
-      walk(joint.child_link);
-      if (finger.dofs.empty()) continue;
-      for (int d : finger.dofs) hand.finger_dofs.push_back(d);
-      hand.fingers.push_back(std::move(finger));
-    }
+    hand.fingers.push_back(std::move(finger));
   }
-  if (hand.finger_dofs.empty()) fail(file, "the hand has no movable finger joints below '" + palm + "'");
-  hand.theta_index.assign(static_cast<size_t>(robot.dof_count()), -1);
-  for (size_t i = 0; i < hand.finger_dofs.size(); ++i) hand.theta_index[hand.finger_dofs[i]] = static_cast<int>(i);
+  if (hand.finger_dofs.size() != finger_dof_set.size())
+    fail(file, "\"fingers\" must list every movable joint below the palm exactly once");
+}
 
-  // Pads.
+/// The fingers found in the tree: one per movable chain leaving the palm, named by its first link.
+void fingers_from_tree(const RobotModel& robot, HandModel& hand) {
+  for (const JointModel& joint : robot.joints) {
+    if (joint.parent_link != hand.palm_link) continue;
+    FingerModel finger;
+    finger.name = robot.links[joint.child_link].name;
+    std::function<void(int)> walk = [&](int link) {
+      for (const JointModel& jj : robot.joints)
+        if (jj.parent_link == link) {
+          if (jj.dof >= 0) finger.dofs.push_back(jj.dof);
+          walk(jj.child_link);
+        }
+    };
+    if (joint.dof >= 0) finger.dofs.push_back(joint.dof);
+    walk(joint.child_link);
+    if (finger.dofs.empty()) continue;
+    for (int d : finger.dofs) hand.finger_dofs.push_back(d);
+    hand.fingers.push_back(std::move(finger));
+  }
+}
+
+/// The finger owning the nearest movable joint above `link` (-1 when none, e.g. the palm's own).
+int finger_of_link(const RobotModel& robot, const HandModel& hand, int link) {
+  int finger = -1;
+  for (int l = link; l != hand.palm_link && robot.links[l].parent_joint >= 0;) {
+    const JointModel& joint = robot.joints[robot.links[l].parent_joint];
+    if (joint.dof >= 0) {
+      for (size_t f = 0; f < hand.fingers.size(); ++f)
+        if (std::find(hand.fingers[f].dofs.begin(), hand.fingers[f].dofs.end(), joint.dof) != hand.fingers[f].dofs.end())
+          finger = static_cast<int>(f);
+      break;
+    }
+    l = joint.parent_link;
+  }
+  return finger;
+}
+
+/// One pad of the hand file: its link, point, normal and radius, its finger and its joint chain.
+PadModel load_pad(const json& p, const RobotModel& robot, const HandModel& hand, const std::vector<bool>& below,
+                  const std::string& file) {
+  PadModel pad;
+  pad.name = p.value("name", std::string());
+  if (pad.name.empty()) fail(file, "a pad has no name");
+  const std::string link = p.value("link", std::string());
+  pad.link = robot.link_index(link);
+  if (pad.link < 0) fail(file, "pad '" + pad.name + "' is on link '" + link + "', which is not in " + robot.urdf_path);
+  pad.position_link_m = vec3_from(p.value("position_m", json()), "pad '" + pad.name + "'.position_m", file);
+  const Vec3 n = vec3_from(p.value("normal", json()), "pad '" + pad.name + "'.normal", file);
+  if (n.norm() < 1e-9) fail(file, "pad '" + pad.name + "' has a zero normal");
+  pad.normal_link = n.normalized();
+  if (p.contains("radius_m")) pad.radius_m = positive(p, "radius_m", "pad '" + pad.name + "'", file);
+  pad.finger = finger_of_link(robot, hand, pad.link);
+  if (pad.finger < 0 && pad.link != hand.palm_link)
+    fail(file, "pad '" + pad.name + "' is on link '" + link + "', which is not on a finger below the palm");
+  if (!below[pad.link]) fail(file, "pad '" + pad.name + "' is on link '" + link + "', which is not below the palm");
+  for (int l = pad.link; l != hand.palm_link;) {
+    const int ji = robot.links[l].parent_joint;
+    const JointModel& joint = robot.joints[ji];
+    if (joint.dof >= 0) pad.chain.insert(pad.chain.begin(), {ji, hand.finger_index_of_dof(joint.dof)});
+    l = joint.parent_link;
+  }
+  return pad;
+}
+
+/// The enabled pads of the hand file (at least one).
+void load_pads(const json& j, const RobotModel& robot, const std::vector<bool>& below, const std::string& file,
+               HandModel& hand) {
   if (!j.contains("pads") || !j["pads"].is_array()) fail(file, "missing \"pads\" array");
   for (const json& p : j["pads"]) {
     if (!p.is_object()) fail(file, "each pad must be an object");
     if (p.contains("enabled") && p["enabled"].is_boolean() && !p["enabled"].get<bool>()) continue;
-    PadModel pad;
-    pad.name = p.value("name", std::string());
-    if (pad.name.empty()) fail(file, "a pad has no name");
-    const std::string link = p.value("link", std::string());
-    pad.link = robot.link_index(link);
-    if (pad.link < 0) fail(file, "pad '" + pad.name + "' is on link '" + link + "', which is not in " + robot.urdf_path);
-    pad.position_link_m = vec3_from(p.value("position_m", json()), "pad '" + pad.name + "'.position_m", file);
-    const Vec3 n = vec3_from(p.value("normal", json()), "pad '" + pad.name + "'.normal", file);
-    if (n.norm() < 1e-9) fail(file, "pad '" + pad.name + "' has a zero normal");
-    pad.normal_link = n.normalized();
-    if (p.contains("radius_m")) pad.radius_m = positive(p, "radius_m", "pad '" + pad.name + "'", file);
-    // The finger: the one owning the nearest movable joint above the pad's link.
-    for (int l = pad.link; l != hand.palm_link && robot.links[l].parent_joint >= 0;) {
-      const JointModel& joint = robot.joints[robot.links[l].parent_joint];
-      if (joint.dof >= 0) {
-        for (size_t f = 0; f < hand.fingers.size(); ++f)
-          if (std::find(hand.fingers[f].dofs.begin(), hand.fingers[f].dofs.end(), joint.dof) != hand.fingers[f].dofs.end())
-            pad.finger = static_cast<int>(f);
-        break;
-      }
-      l = joint.parent_link;
-    }
-    if (pad.finger < 0 && pad.link != hand.palm_link)
-      fail(file, "pad '" + pad.name + "' is on link '" + link + "', which is not on a finger below the palm");
-    if (!below[pad.link]) fail(file, "pad '" + pad.name + "' is on link '" + link + "', which is not below the palm");
-    for (int l = pad.link; l != hand.palm_link;) {
-      const int ji = robot.links[l].parent_joint;
-      const JointModel& joint = robot.joints[ji];
-      if (joint.dof >= 0) pad.chain.insert(pad.chain.begin(), {ji, hand.finger_index_of_dof(joint.dof)});
-      l = joint.parent_link;
-    }
-    hand.pads.push_back(pad);
+    hand.pads.push_back(load_pad(p, robot, hand, below, file));
   }
   if (hand.pads.empty()) fail(file, "no enabled pads: the hand needs at least one virtual contact point");
+}
 
-  // Home posture (joints not named start at 0 clamped into their limits).
+/// The home posture of the fingers and the arm (joints not named start at 0 clamped into their
+/// limits), the joints of the palm's subtree and of the arm.
+void load_home_posture(const json& j, const RobotModel& robot, const std::vector<bool>& below, const std::string& file,
+                       HandModel& hand) {
   auto home_of = [&](int dof) {
     const JointModel& joint = robot.joints[robot.dof_joints[dof]];
     double v = std::clamp(0.0, joint.lower_rad, joint.upper_rad);
@@ -518,6 +551,30 @@ HandModel load_hand(const json& j, const RobotModel& robot, const std::string& f
     link = robot.joints[ji].parent_link;
   }
   for (int dof : hand.arm_dofs) hand.home_arm_rad.push_back(home_of(dof));
+}
+
+HandModel load_hand(const json& j, const RobotModel& robot, const std::string& file) {
+  HandModel hand;
+  if (!j.contains("palm_link") || !j["palm_link"].is_string()) fail(file, "missing \"palm_link\"");
+  const std::string palm = j["palm_link"].get<std::string>();
+  hand.palm_link = robot.link_index(palm);
+  if (hand.palm_link < 0) fail(file, "palm_link '" + palm + "' is not a link of " + robot.urdf_path);
+  if (j.contains("grasp_centre_palm_m")) hand.grasp_centre_palm_m = vec3_from(j["grasp_centre_palm_m"], "grasp_centre_palm_m", file);
+  hand.arm_dofs = arm_dofs_of(robot, hand.palm_link);
+  const std::vector<bool> below = links_below(robot, hand.palm_link);
+  std::set<int> finger_dof_set;
+  for (const JointModel& joint : robot.joints)
+    if (joint.dof >= 0 && below[joint.child_link]) finger_dof_set.insert(joint.dof);
+
+  // Fingers: as named in the file, else one per movable chain leaving the palm.
+  if (j.contains("fingers")) fingers_from_file(j["fingers"], robot, finger_dof_set, file, hand);
+  else fingers_from_tree(robot, hand);
+  if (hand.finger_dofs.empty()) fail(file, "the hand has no movable finger joints below '" + palm + "'");
+  hand.theta_index.assign(static_cast<size_t>(robot.dof_count()), -1);
+  for (size_t i = 0; i < hand.finger_dofs.size(); ++i) hand.theta_index[hand.finger_dofs[i]] = static_cast<int>(i);
+
+  load_pads(j, robot, below, file, hand);
+  load_home_posture(j, robot, below, file, hand);
   return hand;
 }
 

@@ -362,8 +362,25 @@ struct World::Impl {
     const RobotModel& robot = model->robot;
     const int n_links = static_cast<int>(robot.links.size());
     if (n_links == 0) throw std::invalid_argument("World: the robot has no links");
+    const std::vector<Pose> primary_T_link = assign_bodies();
+    create_bodies(primary_T_link);
+    body_T_link.resize(n_links);
+    for (int l = 0; l < n_links; ++l) body_T_link[l] = bodies[body_of_link[l]].primary_T_body.inverse() * primary_T_link[l];
 
-    // Bodies: the root, and every link on a movable joint; links on fixed joints are merged.
+    // Bodies at q = 0, where ODE's joint coordinates are zero.
+    forward_kinematics(robot, model->world_T_robot_base, Eigen::VectorXd::Zero(robot.dof_count()), kinematics);
+    for (Body& body : bodies) set_body_pose(body.id, kinematics.world_T_link[body.primary_link] * body.primary_T_body);
+    create_joints();
+    compute_reduced_inertias();
+    create_link_geoms();
+  }
+
+  /// Bodies: the root, and every link on a movable joint; links on fixed joints are merged into
+  /// their parent's body. Fills body_of_link and `bodies` (without ODE ids); returns each link's
+  /// pose in its body's primary link.
+  std::vector<Pose> assign_bodies() {
+    const RobotModel& robot = model->robot;
+    const int n_links = static_cast<int>(robot.links.size());
     body_of_link.assign(n_links, -1);
     std::vector<Pose> primary_T_link(n_links);
     for (int l = 0; l < n_links; ++l) {
@@ -377,38 +394,21 @@ struct World::Impl {
         bodies.push_back({nullptr, l, Pose{}, l == 0});
       }
     }
+    return primary_T_link;
+  }
 
+  /// The ODE bodies with the mass properties of the links each carries, in the primary link's
+  /// frame (the root kinematic).
+  void create_bodies(const std::vector<Pose>& primary_T_link) {
+    const RobotModel& robot = model->robot;
     double lightest_link_mass_kg = std::numeric_limits<double>::infinity();
     for (const LinkModel& link : robot.links)
       if (link.mass_kg > 0) lightest_link_mass_kg = std::min(lightest_link_mass_kg, link.mass_kg);
     if (!std::isfinite(lightest_link_mass_kg)) lightest_link_mass_kg = kMinBodyMass_kg;
-
-    // Mass properties of each body: the links it carries, in the primary link's frame.
     for (size_t b = 0; b < bodies.size(); ++b) {
-      double mass = 0;
-      Vec3 moment = Vec3::Zero();
-      for (int l = 0; l < n_links; ++l)
-        if (body_of_link[l] == static_cast<int>(b)) {
-          mass += robot.links[l].mass_kg;
-          moment += robot.links[l].mass_kg * (primary_T_link[l] * robot.links[l].link_T_com.translation_m);
-        }
       Vec3 com = Vec3::Zero();
       Mat3 inertia = Mat3::Zero();
-      if (mass > 0) {
-        com = moment / mass;
-        for (int l = 0; l < n_links; ++l) {
-          if (body_of_link[l] != static_cast<int>(b)) continue;
-          const LinkModel& link = robot.links[l];
-          const Mat3 r = primary_T_link[l].rotation * link.link_T_com.rotation;
-          const Vec3 d = primary_T_link[l] * link.link_T_com.translation_m - com;
-          inertia += r * link.inertia_kg_m2 * r.transpose() + link.mass_kg * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
-        }
-      } else {
-        // A massless link on a movable joint: a light body keeps its dof (a tenth of the lightest
-        // link, so that the mass ratios stay within what dWorldQuickStep handles).
-        mass = std::max(kMinBodyMass_kg, 0.1 * lightest_link_mass_kg);
-        inertia = Mat3::Identity() * (0.4 * mass * 0.02 * 0.02);
-      }
+      const double mass = body_mass_properties(static_cast<int>(b), primary_T_link, lightest_link_mass_kg, com, inertia);
       Body& body = bodies[b];
       body.primary_T_body = Pose::from_translation(com);
       body.id = dBodyCreate(world);
@@ -418,14 +418,43 @@ struct World::Impl {
         dBodyDisable(body.id);  // fixed in the world: not an island of its own each step (see step)
       }
     }
-    body_T_link.resize(n_links);
-    for (int l = 0; l < n_links; ++l) body_T_link[l] = bodies[body_of_link[l]].primary_T_body.inverse() * primary_T_link[l];
+  }
 
-    // Bodies at q = 0, where ODE's joint coordinates are zero.
-    forward_kinematics(robot, model->world_T_robot_base, Eigen::VectorXd::Zero(robot.dof_count()), kinematics);
-    for (Body& body : bodies) set_body_pose(body.id, kinematics.world_T_link[body.primary_link] * body.primary_T_body);
+  /// The mass (returned), centre of mass and inertia about it of body `b`, in its primary link's
+  /// frame.
+  double body_mass_properties(int b, const std::vector<Pose>& primary_T_link, double lightest_link_mass_kg, Vec3& com,
+                              Mat3& inertia) const {
+    const RobotModel& robot = model->robot;
+    const int n_links = static_cast<int>(robot.links.size());
+    double mass = 0;
+    Vec3 moment = Vec3::Zero();
+    for (int l = 0; l < n_links; ++l)
+      if (body_of_link[l] == b) {
+        mass += robot.links[l].mass_kg;
+        moment += robot.links[l].mass_kg * (primary_T_link[l] * robot.links[l].link_T_com.translation_m);
+      }
+    if (mass > 0) {
+      com = moment / mass;
+      for (int l = 0; l < n_links; ++l) {
+        if (body_of_link[l] != b) continue;
+        const LinkModel& link = robot.links[l];
+        const Mat3 r = primary_T_link[l].rotation * link.link_T_com.rotation;
+        const Vec3 d = primary_T_link[l] * link.link_T_com.translation_m - com;
+        inertia += r * link.inertia_kg_m2 * r.transpose() + link.mass_kg * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
+      }
+    } else {
+      // A massless link on a movable joint: a light body keeps its dof (a tenth of the lightest
+      // link, so that the mass ratios stay within what dWorldQuickStep handles).
+      mass = std::max(kMinBodyMass_kg, 0.1 * lightest_link_mass_kg);
+      inertia = Mat3::Identity() * (0.4 * mass * 0.02 * 0.02);
+    }
+    return mass;
+  }
 
-    // Joints: body 1 is the child, so ODE's positive angle is the URDF's.
+  /// The ODE joints, one per dof, at the bodies' q = 0 poses: body 1 is the child, so ODE's
+  /// positive angle is the URDF's.
+  void create_joints() {
+    const RobotModel& robot = model->robot;
     dofs.assign(robot.dof_count(), Dof{});
     for (int d = 0; d < robot.dof_count(); ++d) {
       const int ji = robot.dof_joints[d];
@@ -458,9 +487,12 @@ struct World::Impl {
         dJointSetSliderParam(dof.joint, dParamHiStop, joint.upper_rad);
       }
     }
-    compute_reduced_inertias();
+  }
 
-    // Collision geoms, placed on their link's body.
+  /// The links' collision geoms, placed on their link's body and tagged hand, arm or root.
+  void create_link_geoms() {
+    const RobotModel& robot = model->robot;
+    const int n_links = static_cast<int>(robot.links.size());
     std::vector<bool> below_palm(n_links, false);
     if (model->hand.palm_link >= 0 && model->hand.palm_link < n_links) below_palm[model->hand.palm_link] = true;
     for (int l = 1; l < n_links; ++l) {
