@@ -140,7 +140,8 @@ components:
         render_triangles: {type: array, items: {type: array, items: {type: integer}}}
     Scene:
       type: object
-      required: [frame, units, robot, objects, object, table, camera, pads, finger_joints, fingers, evaluation_names]
+      required: [frame, units, robot, objects, object, table, camera, pads, finger_joints, fingers, evaluation_names,
+                 recording_columns]
       properties:
         frame: {type: string}
         units: {type: object, additionalProperties: {type: string}}
@@ -225,6 +226,18 @@ components:
         finger_joints: {type: array, items: {type: string}}
         fingers: {type: array, items: {type: string}}
         evaluation_names: {type: array, items: {type: string}}
+        recording_columns:
+          type: array
+          description: 'The recording schema (engine/loop/recording_schema): the columns of the CSV export and of the hello''s history, in order. telemetry is the JSON pointer of the same value in a telemetry frame (/eps/grasp, /contact_distance_m/0), where the frame carries it: those telemetry members are named and ordered by this table.'
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, unit, description]
+            properties:
+              name: {type: string}
+              unit: {type: string, description: 'SI unit; 1 dimensionless, bool 0/1, enum a code'}
+              description: {type: string}
+              telemetry: {type: string, description: JSON pointer into a telemetry frame}
     Telemetry:
       allOf:
         - {$ref: 'openapi.yaml#/components/schemas/TelemetryFields'}

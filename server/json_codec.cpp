@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "engine/grasp/evaluation.hpp"
+#include "engine/loop/recording_schema.hpp"
 #include "engine/model/params.hpp"
 
 namespace graspd::server {
@@ -99,66 +100,40 @@ const char* joint_type_name(JointType t) {
 
 namespace {
 
-/// The telemetry fields of a snapshot, without braces: "t_s":...,...,"safety":...
-void telemetry_fields(Writer& w, const Snapshot& s) {
-  w.raw("\"t_s\":");
-  w.num(s.t_s);
-  w.raw(",\"tick\":");
-  w.integer(s.tick);
-  w.raw(",\"wall_ns\":");
-  w.integer(s.wall_ns);
-  w.raw(s.paused ? ",\"paused\":true" : ",\"paused\":false");
-  w.raw(",\"time_scale\":");
-  w.num(s.time_scale);
-  w.raw(",\"eps\":{\"grasp\":");
-  w.num(s.eps_grasp);
-  w.raw(",\"contact\":");
-  w.num(s.eps_contact);
-  w.raw(",\"contact_true\":");
-  w.num(s.eps_contact_true);
-  for (std::size_t i = 0; i < 8; ++i) {
-    w.raw(",\"");
-    w.raw(kEvaluationNames[i]);
-    w.raw("\":");
-    w.num(s.eps_components[i]);
+/// The recording schema's columns that the telemetry frame places in its object `object`
+/// (ColumnGroup::telemetry), as members in the schema's order, each after a comma unless it
+/// opens the object (`first`). Values from the snapshot's row.
+void schema_members(Writer& w, const Model& model, const Snapshot& s, std::string_view object, bool first) {
+  std::size_t c = 0;
+  for (const ColumnGroup& g : recording_groups()) {
+    const auto n = static_cast<std::size_t>(group_width(model, g));
+    if (g.telemetry.object != nullptr && object == g.telemetry.object && c + n <= s.columns.size()) {
+      const std::span<const double> values(s.columns.data() + c, n);
+      for (std::size_t i = 0; i < (g.telemetry.key ? 1 : n); ++i) {
+        if (!first) w.raw(",");
+        first = false;
+        w.key(g.telemetry.key ? g.telemetry.key : kEvaluationNames[i]);  // a null key: PerEvaluation
+        if (g.telemetry.key == nullptr) w.num(values[i]);
+        else if (g.repeat != ColumnRepeat::One) w.array(values);
+        else if (std::string_view(g.unit) == "bool") w.raw(values[0] != 0.0 ? "true" : "false");
+        else w.num(values[0]);
+      }
+    }
+    c += n;
   }
-  w.raw(",\"joint_limit_barrier\":");
-  w.num(s.joint_limit_barrier);
-  w.raw(",\"self_collision_barrier\":");
-  w.num(s.self_collision_barrier);
-  w.raw(",\"pad_alignment\":");
-  w.num(s.pad_alignment);
-  w.raw(",\"grip_balance\":");
-  w.num(s.grip_balance);
-  w.raw(",\"equilibrium\":");
-  w.num(s.equilibrium);
-  w.raw(",\"net_wrench_residual\":");
-  w.num(s.net_wrench_residual);
-  w.raw("},\"approach_active\":");
-  w.raw(s.approach_active ? "true" : "false");
-  w.raw(",\"contact_distance_m\":");
-  w.array(s.contact_distance_m);
-  w.raw(",\"contact_distance_true_m\":");
-  w.array(s.contact_distance_true_m);
-  w.raw(",\"theta_rad\":");
-  w.array(s.theta_rad);
-  w.raw(",\"palm\":");
-  w.pose(s.world_T_palm);
-  w.raw(",\"object\":");
-  w.pose(s.world_T_object_true);
-  w.raw(",\"object_estimate\":");
-  w.pose(s.world_T_object_estimate);
-  w.raw(",\"grasp_target\":");
-  w.pose(s.grasp_target);
-  w.raw(",\"links\":[");
-  for (std::size_t i = 0; i < s.world_T_link.size(); ++i) {
-    if (i) w.raw(",");
-    w.pose(s.world_T_link[i]);
-  }
-  w.raw("],\"pads\":{\"touching\":");
+}
+
+void pose_member(Writer& w, std::string_view key, const PoseValues& pose) {
+  w.raw(",");
+  w.key(key);
+  w.pose(pose);
+}
+
+/// "pads":{...}, "drag":{...}, "disturbance":{...}: the contact sensors and the forces applied.
+void contact_and_force_fields(Writer& w, const Model& model, const Snapshot& s) {
+  w.raw(",\"pads\":{\"touching\":");
   w.array(s.pad_touching);
-  w.raw(",\"force_N\":");
-  w.array(s.pad_force_N);
+  schema_members(w, model, s, "pads", false);
   w.raw(s.pads_provided ? ",\"provided\":true" : ",\"provided\":false");
   w.raw("},\"drag\":{\"active\":");
   w.raw(s.drag_active ? "true" : "false");
@@ -171,28 +146,65 @@ void telemetry_fields(Writer& w, const Snapshot& s) {
   w.raw(",\"count\":");
   w.integer(static_cast<std::int64_t>(s.disturbance_count));
   w.raw("}");
-  if (s.driver_present) {
-    w.raw(",\"safety\":{\"state\":\"");
-    w.raw(safety_state_name(s.safety_state));
-    w.raw("\",\"fault\":\"");
-    w.raw(safety_fault_name(s.safety_fault));
-    w.raw(s.driver_hardware ? "\",\"hardware\":true" : "\",\"hardware\":false");
-    w.raw(",\"trips\":");
-    w.integer(s.safety_trips);
-    w.raw(",\"watchdog_bad_cycles\":");
-    w.integer(s.watchdog_bad_cycles);
-    w.raw(",\"state_age_s\":");
-    w.num(s.driver_state_age_s);
-    w.raw(",\"limit_hits\":{");
-    for (int k = 0; k < kLimitKindCount; ++k) {
-      if (k) w.raw(",");
-      w.key(limit_kind_name(static_cast<LimitKind>(k)));
-      w.integer(s.limit_hits[static_cast<std::size_t>(k)]);
-    }
-    w.raw("}}");
-  } else {
+}
+
+/// "safety":{...} of a session with a driver, else "safety":null.
+void safety_field(Writer& w, const Snapshot& s) {
+  if (!s.driver_present) {
     w.raw(",\"safety\":null");
+    return;
   }
+  w.raw(",\"safety\":{\"state\":\"");
+  w.raw(safety_state_name(s.safety_state));
+  w.raw("\",\"fault\":\"");
+  w.raw(safety_fault_name(s.safety_fault));
+  w.raw(s.driver_hardware ? "\",\"hardware\":true" : "\",\"hardware\":false");
+  w.raw(",\"trips\":");
+  w.integer(s.safety_trips);
+  w.raw(",\"watchdog_bad_cycles\":");
+  w.integer(s.watchdog_bad_cycles);
+  w.raw(",\"state_age_s\":");
+  w.num(s.driver_state_age_s);
+  w.raw(",\"limit_hits\":{");
+  for (int k = 0; k < kLimitKindCount; ++k) {
+    if (k) w.raw(",");
+    w.key(limit_kind_name(static_cast<LimitKind>(k)));
+    w.integer(s.limit_hits[static_cast<std::size_t>(k)]);
+  }
+  w.raw("}}");
+}
+
+/// The telemetry fields of a snapshot, without braces: "t_s":...,...,"safety":... The members
+/// that mirror recording columns (the eps object, contact distances, approach, pad forces) are
+/// named and ordered by the recording schema.
+void telemetry_fields(Writer& w, const Model& model, const Snapshot& s) {
+  w.raw("\"t_s\":");
+  w.num(s.t_s);
+  w.raw(",\"tick\":");
+  w.integer(s.tick);
+  w.raw(",\"wall_ns\":");
+  w.integer(s.wall_ns);
+  w.raw(s.paused ? ",\"paused\":true" : ",\"paused\":false");
+  w.raw(",\"time_scale\":");
+  w.num(s.time_scale);
+  w.raw(",\"eps\":{");
+  schema_members(w, model, s, "eps", true);
+  w.raw("}");
+  schema_members(w, model, s, "", false);
+  w.raw(",\"theta_rad\":");
+  w.array(s.theta_rad);
+  pose_member(w, "palm", s.world_T_palm);
+  pose_member(w, "object", s.world_T_object_true);
+  pose_member(w, "object_estimate", s.world_T_object_estimate);
+  pose_member(w, "grasp_target", s.grasp_target);
+  w.raw(",\"links\":[");
+  for (std::size_t i = 0; i < s.world_T_link.size(); ++i) {
+    if (i) w.raw(",");
+    w.pose(s.world_T_link[i]);
+  }
+  w.raw("]");
+  contact_and_force_fields(w, model, s);
+  safety_field(w, s);
 }
 
 /// The timing fields of a snapshot, without braces: "stages_last_s":{...},...,"events_dropped":N
@@ -224,13 +236,12 @@ void timing_fields(Writer& w, const Snapshot& s) {
 }  // namespace
 
 std::string telemetry_frame(const Model& model, const Snapshot& s, std::uint64_t seq) {
-  (void)model;
   Writer w;
   w.s.reserve(4096);
   w.raw("{\"op\":\"telemetry\",\"seq\":");
   w.integer(static_cast<std::int64_t>(seq));
   w.raw(",");
-  telemetry_fields(w, s);
+  telemetry_fields(w, model, s);
   w.raw("}");
   return std::move(w.s);
 }
@@ -252,11 +263,11 @@ json event_json(const Event& e, std::uint64_t seq) {
   return {{"seq", seq}, {"t_s", e.t_s}, {"type", event_name(e.type)}, {"values", values}};
 }
 
-std::string snapshot_text(const Snapshot& s) {
+std::string snapshot_text(const Model& model, const Snapshot& s) {
   Writer w;
   w.s.reserve(4608);
   w.raw("{");
-  telemetry_fields(w, s);
+  telemetry_fields(w, model, s);
   w.raw(",\"timing\":{");
   timing_fields(w, s);
   w.raw("}}");
@@ -272,6 +283,22 @@ std::string with_raw_member(const json& object, std::string_view key, std::strin
   text.append(rest, 1, std::string::npos);
   return text;
 }
+
+namespace {
+
+/// The recording schema's columns: name, unit, description and, where the telemetry frame
+/// carries the value, its JSON pointer there.
+json recording_columns_json(const Model& model) {
+  json out = json::array();
+  for (const ColumnSpec& c : recording_schema(model)) {
+    json column = {{"name", c.name}, {"unit", c.unit}, {"description", c.description}};
+    if (!c.telemetry.empty()) column["telemetry"] = c.telemetry;
+    out.push_back(std::move(column));
+  }
+  return out;
+}
+
+}  // namespace
 
 json scene_json(const Model& model, int object) {
   json links = json::array();
@@ -342,7 +369,8 @@ json scene_json(const Model& model, int object) {
           {"pads", pads},
           {"finger_joints", finger_joints},
           {"fingers", fingers},
-          {"evaluation_names", kEvaluationNames}};
+          {"evaluation_names", kEvaluationNames},
+          {"recording_columns", recording_columns_json(model)}};
 }
 
 json params_json(const Params& values) {

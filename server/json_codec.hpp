@@ -23,6 +23,8 @@ struct ApiError {
 inline constexpr const char* kControlOps[] = {"subscribe", "unsubscribe", "ping"};
 
 /// A telemetry frame ({"op": "telemetry", ...}), built once per publish and shared by all clients.
+/// Its members that mirror recording columns come from the recording schema (engine/loop/
+/// recording_schema.hpp: ColumnGroup::telemetry), in its order.
 std::string telemetry_frame(const engine::Model& model, const engine::Snapshot& snapshot, std::uint64_t seq);
 /// A timing frame: stage times and loop lateness.
 std::string timing_frame(const engine::Snapshot& snapshot);
@@ -30,7 +32,7 @@ nlohmann::json event_json(const engine::Event& event, std::uint64_t seq);
 
 /// The state snapshot as JSON text (GET /sessions/{id}): the telemetry fields and "timing", from
 /// the same writer as the frames (no JSON tree is built).
-std::string snapshot_text(const engine::Snapshot& snapshot);
+std::string snapshot_text(const engine::Model& model, const engine::Snapshot& snapshot);
 /// `object` as JSON text with the member `key` whose value is the JSON text `raw_json` put first.
 std::string with_raw_member(const nlohmann::json& object, std::string_view key, std::string_view raw_json);
 /// The scene: links with visual geometry, joints, objects, table, camera, pads, units.

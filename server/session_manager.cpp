@@ -252,7 +252,7 @@ std::string ServerSession::inspect() {
   j["rows_dropped"] = runner_->rows_dropped();
   j["events_dropped"] = runner_->events_dropped();
   j["recent_events"] = recent_events(50);
-  return with_raw_member(j, "snapshot", snapshot_text(latest()));
+  return with_raw_member(j, "snapshot", snapshot_text(*model, latest()));
 }
 
 std::string ServerSession::export_csv(double from_s, double to_s) {

@@ -22,3 +22,11 @@ gtest_discover_tests(loop_runner_test DISCOVERY_TIMEOUT 60)
 add_executable(server_bench_rt_test ${CMAKE_CURRENT_SOURCE_DIR}/server/bench_rt_test.cpp)
 target_link_libraries(server_bench_rt_test PRIVATE graspd_server GTest::gtest_main)
 gtest_discover_tests(server_bench_rt_test DISCOVERY_TIMEOUT 60)
+
+# The telemetry frame and the scene against the recording schema (server/json_codec).
+add_executable(server_json_codec_test ${CMAKE_CURRENT_SOURCE_DIR}/server/json_codec_test.cpp)
+target_link_libraries(server_json_codec_test PRIVATE graspd_server graspd_scenario GTest::gtest_main)
+target_include_directories(server_json_codec_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(server_json_codec_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GRASPD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(server_json_codec_test DISCOVERY_TIMEOUT 60)

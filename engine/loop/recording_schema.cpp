@@ -13,6 +13,7 @@ namespace {
 using D = const SessionData&;
 using M = const Model&;
 constexpr const char* kAxes[3] = {"x", "y", "z"};
+constexpr double kNoGapMeasured_m = 1.0;  ///< link_gap_min_m when no link was near enough to measure
 
 /// The palm as the robot really holds it (physics), else as planned.
 const Pose& palm_true(M model, D d) {
@@ -25,17 +26,17 @@ const std::array kGroups = {
   ColumnGroup{"t", ColumnRepeat::One, "s", "session time at the start of the tick",
               [](M, D d, std::span<double> out) { out[0] = d.t_s - d.params.dt_s; }},
   ColumnGroup{"eps_grasp", ColumnRepeat::One, "1", "grasp evaluation eps_grasp, Eqn (27), at the planner's state",
-              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grasp; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grasp; }, {"eps", "grasp"}},
   ColumnGroup{"eps_contact", ColumnRepeat::One, "m^2", "contact evaluation (l - l*)^T M_l (l - l*) / (2 m_c) against the planner's distance targets l*",
-              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.contact; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.contact; }, {"eps", "contact"}},
   ColumnGroup{"", ColumnRepeat::PerEvaluation, "1", "the paper's evaluation functions (grasp-math.md section 4)",
               [](M, D d, std::span<double> out) {
                 for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.planner.evaluation.components[at(i)];
-              }},
+              }, {"eps", nullptr}},
   ColumnGroup{"l_", ColumnRepeat::PerPad, "m", "contact distance of the pad to the believed object (the planner's)",
               [](M, D d, std::span<double> out) {
                 for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.planner.contacts.distance_m[k];
-              }},
+              }, {"", "contact_distance_m"}},
   ColumnGroup{"q_", ColumnRepeat::PerFingerJoint, "rad", "finger joint the planner evaluated (before its step)",
               [](M, D d, std::span<double> out) {
                 for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.hand_reported.theta_rad[i];
@@ -57,18 +58,18 @@ const std::array kGroups = {
                 for (int i = 0; i < static_cast<int>(out.size()); ++i) out[at(i)] = d.grasp_target.translation_m[i];
               }},
   ColumnGroup{"eps_contact_true", ColumnRepeat::One, "m^2", "contact evaluation of the true distances against the planner's distance targets",
-              [](M, D d, std::span<double> out) { out[0] = d.eps_contact_true; }},
+              [](M, D d, std::span<double> out) { out[0] = d.eps_contact_true; }, {"eps", "contact_true"}},
   ColumnGroup{"approach", ColumnRepeat::One, "bool", "1 while the virtual object approaches",
-              [](M, D d, std::span<double> out) { out[0] = d.virtual_object.active ? 1.0 : 0.0; }},
+              [](M, D d, std::span<double> out) { out[0] = d.virtual_object.active ? 1.0 : 0.0; }, {"", "approach_active"}},
   ColumnGroup{"barrier_joint_limit", ColumnRepeat::One, "1", "joint-limit barrier term of eps_grasp",
-              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.joint_limit_barrier; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.joint_limit_barrier; }, {"eps", "joint_limit_barrier"}},
   ColumnGroup{"barrier_self_collision", ColumnRepeat::One, "1", "self-collision barrier term of eps_grasp",
-              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.self_collision_barrier; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.self_collision_barrier; }, {"eps", "self_collision_barrier"}},
   ColumnGroup{"pad_alignment", ColumnRepeat::One, "1", "pad-alignment term of eps_grasp",
-              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.pad_alignment; }},
-  ColumnGroup{"grip_balance", ColumnRepeat::One, "1", "grip-balance term of eps_grasp", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grip_balance; }},
-  ColumnGroup{"equilibrium", ColumnRepeat::One, "1", "equilibrium term of eps_grasp (eval.weight_equilibrium * residual^2)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.equilibrium; }},
-  ColumnGroup{"net_wrench_residual", ColumnRepeat::One, "1", "min |W f| over f >= 0, sum f = 1: 0 when the pads balance without friction (docs/grasp-math.md)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.net_wrench_residual; }},
+              [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.pad_alignment; }, {"eps", "pad_alignment"}},
+  ColumnGroup{"grip_balance", ColumnRepeat::One, "1", "grip-balance term of eps_grasp", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grip_balance; }, {"eps", "grip_balance"}},
+  ColumnGroup{"equilibrium", ColumnRepeat::One, "1", "equilibrium term of eps_grasp (eval.weight_equilibrium * residual^2)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.equilibrium; }, {"eps", "equilibrium"}},
+  ColumnGroup{"net_wrench_residual", ColumnRepeat::One, "1", "min |W f| over f >= 0, sum f = 1: 0 when the pads balance without friction (docs/grasp-math.md)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.net_wrench_residual; }, {"eps", "net_wrench_residual"}},
   ColumnGroup{"wrench_rank", ColumnRepeat::One, "1", "dimension of the wrench space the contacts span (the contact map's informative eigenvalues)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.wrench_rank; }},
   ColumnGroup{"phase", ColumnRepeat::One, "enum", "grasp phase: 0 approach, 1 closing, 2 held, 3 lifting, 4 carrying",
               [](M, D d, std::span<double> out) { out[0] = static_cast<double>(d.grasp.phase); }},
@@ -79,11 +80,11 @@ const std::array kGroups = {
   ColumnGroup{"f_", ColumnRepeat::PerPad, "N", "measured normal force of the pad (tactile)",
               [](M, D d, std::span<double> out) {
                 for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.tactile.empty() ? 0.0 : d.tactile[at(k)].force_N;
-              }},
+              }, {"pads", "force_N"}},
   ColumnGroup{"ltrue_", ColumnRepeat::PerPad, "m", "contact distance of the pad to the true object",
               [](M, D d, std::span<double> out) {
                 for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.truth_contacts.distance_m[k];
-              }},
+              }, {"", "contact_distance_true_m"}},
   ColumnGroup{"ltarget_", ColumnRepeat::PerPad, "m", "the planner's contact-distance target of the pad (closing schedule, hold)",
               [](M, D d, std::span<double> out) {
                 for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.planner.distance_target_m[k];
@@ -105,7 +106,7 @@ const std::array kGroups = {
   ColumnGroup{"clearance_rows", ColumnRepeat::One, "1", "active rows of the planner's link-clearance task",
               [](M, D d, std::span<double> out) { out[0] = static_cast<double>(d.planner.clearance_rows); }},
   ColumnGroup{"link_gap_min_m", ColumnRepeat::One, "m", "smallest gap of a non-pad link to the object (1 when none was measured)",
-              [](M, D d, std::span<double> out) { out[0] = std::isfinite(d.planner.clearance_min_gap_m) ? d.planner.clearance_min_gap_m : 1.0; }},
+              [](M, D d, std::span<double> out) { out[0] = std::isfinite(d.planner.clearance_min_gap_m) ? d.planner.clearance_min_gap_m : kNoGapMeasured_m; }},
 };
 // clang-format on
 
@@ -132,14 +133,26 @@ std::string column_name(const Model& model, const ColumnGroup& g, int i) {
   return g.name;
 }
 
+/// The JSON pointer of column i of the group in a telemetry frame ("" when it is not there).
+std::string telemetry_pointer(const Model& model, const ColumnGroup& g, int i) {
+  if (g.telemetry.object == nullptr) return {};
+  std::string p = *g.telemetry.object ? std::string("/") + g.telemetry.object : std::string();
+  if (g.telemetry.key == nullptr) return p + "/" + column_name(model, g, i);
+  p += std::string("/") + g.telemetry.key;
+  return g.repeat == ColumnRepeat::One ? p : p + "/" + std::to_string(i);
+}
+
 }  // namespace
 
 std::span<const ColumnGroup> recording_groups() { return kGroups; }
 
+int group_width(const Model& model, const ColumnGroup& group) { return repeat_count(model, group.repeat); }
+
 std::vector<ColumnSpec> recording_schema(const Model& model) {
   std::vector<ColumnSpec> columns;
   for (const ColumnGroup& g : kGroups)
-    for (int i = 0; i < repeat_count(model, g.repeat); ++i) columns.push_back({column_name(model, g, i), g.unit, g.description});
+    for (int i = 0; i < repeat_count(model, g.repeat); ++i)
+      columns.push_back({column_name(model, g, i), g.unit, g.description, telemetry_pointer(model, g, i)});
   return columns;
 }
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "engine/loop/recording_schema.hpp"
+
 namespace graspd::engine {
 
 PoseValues pose_values(const Pose& pose) {
@@ -15,8 +17,7 @@ PoseValues pose_values(const Pose& pose) {
 Snapshot make_snapshot(const Model& model) {
   Snapshot s;
   const auto pads = static_cast<std::size_t>(model.pad_count());
-  s.contact_distance_m.assign(pads, 0.0);
-  s.contact_distance_true_m.assign(pads, 0.0);
+  s.columns.assign(recording_schema(model).size(), 0.0);
   s.theta_rad.assign(static_cast<std::size_t>(model.finger_dof_count()), 0.0);
   s.world_T_link.assign(model.robot.links.size(), PoseValues{});
   s.pad_touching.assign(pads, 0);
@@ -35,24 +36,8 @@ void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
   s.tick = d.tick;
   s.paused = d.control.paused;
   s.time_scale = d.control.time_scale;
-  const Evaluation& e = d.planner.evaluation;
-  s.eps_grasp = e.grasp;
-  s.eps_contact = e.contact;
-  s.eps_contact_true = d.eps_contact_true;
-  for (std::size_t i = 0; i < 8; ++i) s.eps_components[i] = e.components[i];
-  s.joint_limit_barrier = e.joint_limit_barrier;
-  s.self_collision_barrier = e.self_collision_barrier;
-  s.pad_alignment = e.pad_alignment;
-  s.grip_balance = e.grip_balance;
-  s.equilibrium = e.equilibrium;
-  s.net_wrench_residual = e.net_wrench_residual;
-  s.approach_active = d.virtual_object.active;
-  const auto pads = std::min<std::size_t>(s.contact_distance_m.size(), static_cast<std::size_t>(model.pad_count()));
-  for (std::size_t k = 0; k < pads; ++k) {
-    const auto i = static_cast<Eigen::Index>(k);
-    s.contact_distance_m[k] = i < d.planner.contacts.distance_m.size() ? d.planner.contacts.distance_m[i] : 0.0;
-    s.contact_distance_true_m[k] = i < d.truth_contacts.distance_m.size() ? d.truth_contacts.distance_m[i] : 0.0;
-  }
+  write_recording_row(model, d, s.columns);
+  const auto pads = std::min<std::size_t>(s.pad_touching.size(), static_cast<std::size_t>(model.pad_count()));
   s.pads_provided = d.tactile.size() >= pads && pads > 0;
   for (std::size_t k = 0; k < pads; ++k) {
     s.pad_touching[k] = s.pads_provided && d.tactile[k].touching ? 1 : 0;

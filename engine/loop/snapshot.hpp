@@ -32,14 +32,10 @@ struct Snapshot {
   std::int64_t wall_ns = 0;  ///< steady_clock time when the snapshot was filled
   bool paused = false;
   double time_scale = 1;
-  double eps_grasp = 0, eps_contact = 0, eps_contact_true = 0;
-  std::array<double, 8> eps_components{};  ///< kEvaluationNames order
-  double joint_limit_barrier = 0, self_collision_barrier = 0, pad_alignment = 0;
-  double grip_balance = 0, equilibrium = 0, net_wrench_residual = 0;  ///< graspd's terms and the residual (docs/grasp-math.md)
-  bool approach_active = false;
-  std::vector<double> contact_distance_m;       ///< l_k per pad (the planner's, against the belief)
-  std::vector<double> contact_distance_true_m;  ///< per pad, against the true object pose
-  std::vector<double> theta_rad;                ///< finger joints, HandModel::finger_dofs order
+  /// This tick's row of the recording (recording_schema order): the evaluation, contact distances,
+  /// ...; the telemetry frame takes the columns it carries from here (ColumnGroup::telemetry).
+  std::vector<double> columns;
+  std::vector<double> theta_rad;                ///< finger joints as displayed, HandModel::finger_dofs order
   PoseValues world_T_palm, world_T_object_true, world_T_object_estimate, grasp_target;
   std::vector<PoseValues> world_T_link;         ///< every robot link (hand subtree from the planner's FK)
   /// Pad contact state and measured normal force (N), from the tactile sensors of a physical

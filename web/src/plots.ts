@@ -13,7 +13,7 @@ import 'uplot/dist/uPlot.min.css';
 import { armJointValues, armJoints } from './kinematics';
 import { rangeWithMinSpan, tickLabels } from './axes';
 import { RollingBuffer } from './plotbuffer';
-import type { Hello, SceneJoint, Telemetry, Timing } from './protocol';
+import { recordingColumnOf, type Hello, type SceneJoint, type Telemetry, type Timing } from './protocol';
 
 export const WINDOW_S = 10;
 const CAPACITY = 2048; // > 10 s at 120 Hz
@@ -38,7 +38,8 @@ export interface PlotSpec {
   /// A row of values from one telemetry frame (or timing frame for the timing plot).
   fromTelemetry?: (t: Telemetry) => (number | null)[];
   fromTiming?: (t: Timing) => (number | null)[];
-  /// Columns of the hello history that hold the same series (for the prefill), or null.
+  /// Columns of the hello history that hold the same series (for the prefill), or null: found by
+  /// the telemetry member they mirror (the scene's recording_columns), not named here.
   historyColumns?: (string | null)[];
   /// Series drawn on a second (right) axis.
   rightAxis?: number[];
@@ -62,7 +63,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       log: true,
       names: ['eps_grasp', 'eps_contact', 'eps_contact (true pose)'],
       fromTelemetry: (t) => [t.eps.grasp, t.eps.contact, t.eps.contact_true],
-      historyColumns: ['eps_grasp', 'eps_contact', 'eps_contact_true'],
+      historyColumns: ['/eps/grasp', '/eps/contact', '/eps/contact_true'].map((p) => recordingColumnOf(scene, p)),
     },
     {
       id: 'components',
@@ -72,7 +73,7 @@ export function plotSpecs(hello: Hello): PlotSpec[] {
       log: true,
       names: evalNames,
       fromTelemetry: (t) => evalNames.map((n) => t.eps[n] ?? null),
-      historyColumns: evalNames,
+      historyColumns: evalNames.map((n) => recordingColumnOf(scene, `/eps/${n}`)),
     },
     {
       id: 'distances',
@@ -207,7 +208,7 @@ export class Plots {
     for (const p of this.plots) {
       let columnOf: ((row: (number | null)[]) => (number | null)[]) | null = null;
       if (p.spec.id === 'distances') {
-        const ix = pads.map((n) => index.get(`l_${n}`));
+        const ix = pads.map((_, k) => index.get(recordingColumnOf(hello.scene, `/contact_distance_m/${k}`) ?? ''));
         columnOf = (row) => ix.map((i) => (i === undefined || row[i] === null ? null : (row[i] as number) * 1000));
       } else if (p.spec.historyColumns) {
         const ix = p.spec.historyColumns.map((c) => (c === null ? undefined : index.get(c)));

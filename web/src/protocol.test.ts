@@ -1,5 +1,6 @@
 import { describe, expect, it } from 'vitest';
 import {
+  recordingColumnOf,
   commands,
   CommandError,
   describeEvent,
@@ -21,6 +22,21 @@ const telemetry = {
   drag: { active: false, target_world_m: [0, 0, 0], force_N: [0, 0, 0] },
   disturbance: { force_N: [0, 0, 0], count: 0 },
 };
+
+describe('recordingColumnOf', () => {
+  it('finds the recording column of a telemetry member from the scene, and null when none holds it', () => {
+    const scene = {
+      recording_columns: [
+        { name: 't', unit: 's', description: 'time' },
+        { name: 'eps_grasp', unit: '1', description: 'e', telemetry: '/eps/grasp' },
+        { name: 'l_a', unit: 'm', description: 'l', telemetry: '/contact_distance_m/0' },
+      ],
+    } as unknown as Parameters<typeof recordingColumnOf>[0];
+    expect(recordingColumnOf(scene, '/eps/grasp')).toBe('eps_grasp');
+    expect(recordingColumnOf(scene, '/contact_distance_m/0')).toBe('l_a');
+    expect(recordingColumnOf(scene, '/eps/contact')).toBeNull();
+  });
+});
 
 describe('parseServerMessage', () => {
   it('accepts a telemetry frame and types it', () => {

@@ -78,6 +78,21 @@ export interface Scene {
   finger_joints: string[];
   fingers: string[];
   evaluation_names: string[];
+  /// The recording schema's columns (the CSV's and the history's), in order; `telemetry` is the
+  /// JSON pointer of the same value in a telemetry frame, where it has one.
+  recording_columns?: RecordingColumn[];
+}
+
+export interface RecordingColumn {
+  name: string;
+  unit: string;
+  description: string;
+  telemetry?: string;
+}
+
+/// The recording column that holds the telemetry value at `pointer` (e.g. '/eps/grasp'), or null.
+export function recordingColumnOf(scene: Scene, pointer: string): string | null {
+  return scene.recording_columns?.find((c) => c.telemetry === pointer)?.name ?? null;
 }
 
 export interface ParamSpec {
