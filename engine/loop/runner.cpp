@@ -19,6 +19,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr int kMaxCommandsPerTick = 64;  // bounds the time a burst of commands can take
+// The pool's fixed choices (not grasp tuning; PoolOptions holds what a deployment sets):
+constexpr int kRealtimePriority = 80;                    // SCHED_FIFO priority of a realtime worker (1-99)
+constexpr int kMigrationCooldownWindows = 4;             // windows a worker keeps its tasks after handing one off
+constexpr int kStallPeriods = 10;                        // this far behind, lost periods are skipped, not caught up
+constexpr std::chrono::microseconds kDetachPoll{200};    // how often detach looks whether the worker let go
+constexpr std::int64_t kTimingRefreshPeriods = 128;      // the lateness quantiles are recomputed this often
 
 std::int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
@@ -33,7 +39,7 @@ std::int64_t thread_cpu_ns() {
 
 void try_realtime() {
   sched_param sp{};
-  sp.sched_priority = 80;
+  sp.sched_priority = kRealtimePriority;
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
     static std::once_flag warned;  // one warning per process, not one per loop thread
     const int error = errno;
@@ -191,7 +197,7 @@ int LoopPool::attach(PacedTask& task, double cost_s, int worker) {
 
 void LoopPool::detach(PacedTask& task) {
   task.detach_requested_ = true;
-  while (task.attached_.load(std::memory_order_acquire)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+  while (task.attached_.load(std::memory_order_acquire)) std::this_thread::sleep_for(kDetachPoll);
   task.detach_requested_ = false;
 }
 
@@ -317,7 +323,7 @@ void LoopPool::maybe_migrate(Worker& from) {
   target->inbox_size.store(target->inbox.size(), std::memory_order_release);
   from.migrations_out.fetch_add(1, std::memory_order_relaxed);
   migrations_.fetch_add(1, std::memory_order_relaxed);
-  from.cooldown_windows = 4;
+  from.cooldown_windows = kMigrationCooldownWindows;
 }
 
 void LoopPool::run_worker(std::size_t index) {
@@ -338,7 +344,7 @@ void LoopPool::run_worker(std::size_t index) {
     deadline += period;
     // Far behind (a stall): give up the lost periods, counted as missed, instead of a burst.
     const auto behind = Clock::now() - deadline;
-    if (behind > 10 * period) {
+    if (behind > kStallPeriods * period) {
       const auto lost = behind / period;
       for (PacedTask* t : w.tasks) {
         t->account.missed.fetch_add(lost, std::memory_order_relaxed);
@@ -457,9 +463,9 @@ void SessionRunner::publish_outputs() {
   Snapshot& s = snapshots_.back();
   fill_snapshot(*model_, d, s);
   s.wall_ns = now_ns();
-  // Quantiles scan the histogram: refresh them every 128 periods only.
+  // Quantiles scan the histogram: refresh them every kTimingRefreshPeriods periods only.
   const std::int64_t ticks = account.ticks.load(std::memory_order_relaxed);
-  if (ticks % 128 == 1 || cached_timing_.ticks == 0) cached_timing_ = timing();
+  if (ticks % kTimingRefreshPeriods == 1 || cached_timing_.ticks == 0) cached_timing_ = timing();
   s.loop = cached_timing_;
   s.loop.ticks = ticks;
   s.loop.missed_ticks = account.missed.load(std::memory_order_relaxed);

@@ -9,6 +9,9 @@
 namespace graspd::engine {
 namespace {
 
+/// Below this squared speed a kinematic object counts as at rest (a rounding floor, 1e-9 m/s).
+constexpr double kAtRest_m2_per_s2 = 1e-18;
+
 bool all_finite(const HandConfiguration& q) { return q.world_T_palm.all_finite() && q.theta_rad.allFinite(); }
 
 /// Without physics, disturbances move the object as a point mass with strong damping
@@ -28,7 +31,7 @@ void step_object_without_physics(const ObjectModel& object, const Params& p, Ses
   } else {
     d.drag.applied_force_N.setZero();
   }
-  const bool moving = force.squaredNorm() > 0.0 || d.object_velocity_m_s.squaredNorm() > 1e-18;
+  const bool moving = force.squaredNorm() > 0.0 || d.object_velocity_m_s.squaredNorm() > kAtRest_m2_per_s2;
   if (!moving) return;
   d.object_velocity_m_s += force / object.mass_kg * dt;
   d.object_velocity_m_s *= std::max(0.0, 1.0 - p.kinematic_object_damping_per_s * dt);
