@@ -68,3 +68,13 @@ target_link_libraries(fuzz_replay_test PRIVATE graspd_server PkgConfig::URDFDOM 
 target_compile_definitions(fuzz_replay_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GRASPD_FUZZ_SCENE="${PROJECT_SOURCE_DIR}/tests/server/data/scene.json")
 gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT 60)
+
+# Short functions: none in engine/ or server/ longer than 80 lines (scripts/check_function_size.py,
+# a brace matcher that first checks itself on samples; about a second).
+find_program(GRASPD_STYLE_PYTHON python3)
+if(GRASPD_STYLE_PYTHON)
+  add_test(NAME function_size
+           COMMAND ${GRASPD_STYLE_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_function_size.py --max=80 --self-test
+                   ${PROJECT_SOURCE_DIR}/engine ${PROJECT_SOURCE_DIR}/server)
+  set_tests_properties(function_size PROPERTIES TIMEOUT 60)
+endif()
