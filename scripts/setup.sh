@@ -43,6 +43,7 @@ TEST_PACKAGES=(
   chromium               # the browser tests (tests/web) drive Debian's chromium with playwright-core
   slurm-wlm munge        # tests/study/slurm_test.sh runs a real single-node Slurm
   nginx-light            # tests/server/proxy.test.mjs: two serve instances behind a real reverse proxy (docker/k8s)
+  zstd                   # web/src/mcap.test.ts compresses its MCAP chunks with the zstd command (the client reads them with fzstd)
 )
 if [[ "$WITH_TESTS" == "1" ]]; then PACKAGES+=("${TEST_PACKAGES[@]}"); fi
 

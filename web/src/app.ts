@@ -7,6 +7,7 @@ import type { MessageKind } from './messagelog';
 import type { Panel } from './panel';
 import type { Plots } from './plots';
 import type { Command, Hello, Telemetry, Timing, Vec3 } from './protocol';
+import { LiveWindow, ReplayClock } from './replay';
 import type { Rest } from './rest';
 import type { SceneView } from './scene';
 
@@ -20,6 +21,11 @@ export class App {
   scenarioNames: string[] = [];
   /// Animation frames drawn since the page loaded.
   frames = 0;
+  /// What this page received of the session (the last 60 s), and the replay cursor over it or a file.
+  readonly window = new LiveWindow();
+  readonly replay = new ReplayClock(this.window);
+  /// The hello the view and the plots were built for (the session's, or a replayed file's).
+  builtFor: Hello | null = null;
   /// Set once the connection exists (main.ts).
   conn!: Connection;
 

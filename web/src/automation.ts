@@ -5,6 +5,7 @@ import type { App } from './app';
 import type { FrameCost } from './frameloop';
 import type { HelpOverlay } from './help';
 import type { Command } from './protocol';
+import { type MarkerKind, sourceRange } from './replay';
 import type { CameraPreset } from './scene';
 
 export function installAutomation(app: App, frameCost: FrameCost, help: HelpOverlay): void {
@@ -99,6 +100,35 @@ export function installAutomation(app: App, frameCost: FrameCost, help: HelpOver
     get help() {
       return help.isOpen;
     },
+    /// The replay: where the cursor is, what it replays, and the moves the timeline makes.
+    replay: {
+      get live() {
+        return app.replay.isLive;
+      },
+      get time() {
+        return app.replay.time;
+      },
+      get playing() {
+        return app.replay.playing;
+      },
+      get source() {
+        return app.replay.current.label;
+      },
+      range: () => sourceRange(app.replay.current),
+      events: () => app.replay.current.events.map((e) => ({ t_s: e.t_s, type: e.type, seq: e.seq })),
+      /// The frame drawn now (its time, tick and object pose).
+      frame: () => {
+        const f = app.replay.frame();
+        return f ? { t_s: f.t_s, tick: f.tick, object: f.object } : null;
+      },
+      seek: (t_s: number) => app.replay.seek(t_s),
+      jumpToEvent: (dir: 1 | -1, kinds?: MarkerKind[]) => app.replay.jumpToEvent(dir, kinds),
+      togglePlay: () => app.replay.togglePlay(),
+      setSpeed: (x: number) => app.replay.setSpeed(x),
+      goLive: () => app.replay.goLive(),
+    },
+    /// The session's object as the 3D view draws it now: position (m) and quaternion (w, x, y, z).
+    drawnObjectPose: () => view.objectPose(),
   };
   (window as any).graspd = automation;
 }

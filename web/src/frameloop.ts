@@ -1,8 +1,11 @@
 // The frame loop (requestAnimationFrame): sends the drag target, moves the 3D view to the newest
-// telemetry, redraws the plots that changed, renders, and refreshes the header at 10 Hz.
+// telemetry (or the replayed frame: replaydriver.ts), redraws the plots that changed, renders, and
+// refreshes the header and the timeline at 10 Hz.
 
 import type { App } from './app';
 import type { Interaction } from './interaction';
+import { ReplayDriver } from './replaydriver';
+import type { Timeline } from './timeline';
 
 /// Smoothed cost of one frame's plot redraws and 3D render (ms), for automation and the report.
 export interface FrameCost {
@@ -10,23 +13,25 @@ export interface FrameCost {
   view_ms: number;
 }
 
-export function startFrameLoop(app: App, interaction: Interaction): FrameCost {
+export function startFrameLoop(app: App, interaction: Interaction, timeline: Timeline): FrameCost {
   const cost: FrameCost = { plots_ms: 0, view_ms: 0 };
   let appliedSeq = -1;
-  let appliedHello = app.hello;
+  let appliedHello = app.builtFor;
+  const replay = new ReplayDriver(app);
   let lastHeader = 0;
   let lastFrame_ms = 0;
   let frameInterval_ms = 16;
   const frame = (now: number) => {
     ++app.frames;
+    const elapsed_ms = lastFrame_ms && now > lastFrame_ms ? now - lastFrame_ms : 0;
     if (lastFrame_ms) frameInterval_ms = 0.8 * frameInterval_ms + 0.2 * (now - lastFrame_ms);
     lastFrame_ms = now;
     app.view.adaptResolution(frameInterval_ms, now);
     interaction.flushDrag();
-    const t = app.lastTelemetry;
+    const t = replay.frame(elapsed_ms);
     // A new hello rebuilds the view: apply the newest frame to it even if its seq was seen.
-    if (app.hello !== appliedHello) {
-      appliedHello = app.hello;
+    if (app.builtFor !== appliedHello) {
+      appliedHello = app.builtFor;
       appliedSeq = -1;
     }
     if (t && t.seq !== appliedSeq) {
@@ -45,6 +50,7 @@ export function startFrameLoop(app: App, interaction: Interaction): FrameCost {
       lastHeader = now;
       app.hud.update(t, app.lastTiming);
     }
+    timeline.update(now);
     requestAnimationFrame(frame);
   };
   requestAnimationFrame(frame);

@@ -9,6 +9,12 @@ describe('key bindings', () => {
     expect(bindingFor({ key: '?', shiftKey: true })?.action).toBe('help');
     expect(bindingFor({ key: 'P', shiftKey: true })?.action).toBe('push');
     expect(bindingFor({ key: 'Escape', shiftKey: false })?.action).toBe('estop');
+    expect(bindingFor({ key: 'ArrowLeft', shiftKey: false })?.action).toBe('replay-back');
+    expect(bindingFor({ key: 'ArrowLeft', shiftKey: true })?.action).toBe('replay-back-1s');
+    expect(bindingFor({ key: '[', shiftKey: false })?.action).toBe('event-prev');
+    expect(bindingFor({ key: ']', shiftKey: false })?.action).toBe('event-next');
+    expect(bindingFor({ key: 'End', shiftKey: false })?.action).toBe('live');
+    expect(bindingFor({ key: 'L', shiftKey: true })?.action).toBe('live');
   });
 
   it('leaves other keys and browser shortcuts alone', () => {

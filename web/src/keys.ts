@@ -14,7 +14,13 @@ export type KeyAction =
   | 'camera-top'
   | 'camera-default'
   | 'camera-follow'
-  | 'help';
+  | 'help'
+  | 'replay-back'
+  | 'replay-back-1s'
+  | 'replay-play'
+  | 'event-prev'
+  | 'event-next'
+  | 'live';
 
 export interface KeyBinding {
   /// KeyboardEvent.key values that trigger it.
@@ -27,9 +33,15 @@ export interface KeyBinding {
 }
 
 export const keyBindings: KeyBinding[] = [
-  { keys: [' '], label: 'Space', action: 'pause', help: 'pause / resume the session' },
-  { keys: ['ArrowRight'], label: '→', action: 'step', help: 'one 1 ms tick (while paused)' },
-  { keys: ['ArrowRight'], shift: true, label: 'Shift+→', action: 'step100', help: '100 ticks' },
+  { keys: [' '], label: 'Space', action: 'pause', help: 'pause / resume the session; while replaying: play / pause the replay' },
+  { keys: ['ArrowRight'], label: '→', action: 'step', help: 'one 1 ms tick (while paused); while replaying: one frame forward' },
+  { keys: ['ArrowRight'], shift: true, label: 'Shift+→', action: 'step100', help: '100 ticks; while replaying: 1 s forward' },
+  { keys: ['ArrowLeft'], label: '←', action: 'replay-back', help: 'replay: one frame back (from live: the newest frame, the timeline under the view)' },
+  { keys: ['ArrowLeft'], shift: true, label: 'Shift+←', action: 'replay-back-1s', help: 'replay: 1 s back' },
+  { keys: ['k', 'K'], label: 'K', action: 'replay-play', help: 'replay: play / pause (from live: from 5 s back)' },
+  { keys: ['['], label: '[', action: 'event-prev', help: 'replay: the previous event (touch, push or fault; the marks on the timeline)' },
+  { keys: [']'], label: ']', action: 'event-next', help: 'replay: the next event' },
+  { keys: ['l', 'L', 'End'], label: 'L / End', action: 'live', help: 'live again (leaves the replay or a replayed file)' },
   { keys: ['Backspace'], label: 'Backspace', action: 'reset', help: "back to the scenario's start" },
   { keys: ['Escape'], label: 'Esc', action: 'estop', help: 'emergency stop (physical session: the safety layer holds the robot until "recover"; kinematic: pause); also closes this help' },
   { keys: ['p', 'P'], label: 'P', action: 'push', help: 'push the object sideways (+y) by the Δv in the panel' },

@@ -5,6 +5,8 @@
 //   keys.ts         the key bindings (and the help overlay's list: help.ts)
 //   interaction.ts  the buttons' disturbances, the e-stop, Ctrl+drag and Shift+click
 //   frameloop.ts    the animation frame: drag target, 3D view, plots, header
+//   replay.ts       the live window and the replay cursor (timeline.ts draws it, replaydriver.ts
+//                   moves the view and the plots with it, mcap.ts reads recordings)
 //   hud.ts          the header, the HUD and the grouped messages
 //   automation.ts   window.graspd for tests and scripts
 //   layout.ts       the dock, the view and the resizable plot column
@@ -26,6 +28,8 @@ import { commands, subprotocols, wsUrl } from './protocol';
 import { pageToken, Rest } from './rest';
 import { type CameraPreset, SceneView } from './scene';
 import { SessionLife } from './session';
+import { Timeline } from './timeline';
+import { recordingFromMcap } from './mcap';
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 
@@ -65,6 +69,29 @@ app.conn = new Connection(
 // --- what the user does ----------------------------------------------------------------------
 const interaction = new Interaction(app);
 const help = new HelpOverlay(document.body);
+const replay = app.replay;
+/// Replays an MCAP recording (from disk or the server) in the view and the plots; L goes live.
+async function openRecording(name: string, bytes: () => Promise<Uint8Array>): Promise<void> {
+  try {
+    const rec = recordingFromMcap(await bytes(), name);
+    replay.open(rec);
+    app.message(`replaying ${name}: ${rec.rows} states, ${rec.events.length} events (L or End: live again)`);
+  } catch (e) {
+    app.message(`cannot replay ${name}: ${(e as Error).message}`, 'error');
+  }
+}
+const timeline = new Timeline($('timeline'), replay, {
+  openFile: (f) => void openRecording(f.name, async () => new Uint8Array(await f.arrayBuffer())),
+  listRecordings: () => app.rest.recordingNames(),
+  openRecording: (name) => void openRecording(name, () => app.rest.recording(name)),
+});
+
+/// Space, → and Shift+→ drive the replay while it is shown, the session otherwise.
+const replaying = () => !replay.isLive;
+function replayPlay(): void {
+  if (replay.isLive) replay.seek(replay.time - 5);
+  replay.togglePlay();
+}
 
 function togglePlots(): void {
   plots.setPaused(!plots.paused);
@@ -123,9 +150,9 @@ $('btn-help').onclick = () => help.toggle();
 ($('speed') as HTMLSelectElement).onchange = (ev) => app.fire(() => commands.timeScale(Number((ev.target as HTMLSelectElement).value)));
 
 installKeys({
-  pause: () => interaction.togglePause(),
-  step: () => app.fire(commands.step(1)),
-  step100: () => app.fire(commands.step(100)),
+  pause: () => (replaying() ? replay.togglePlay() : interaction.togglePause()),
+  step: () => (replaying() ? replay.stepFrames(1) : app.fire(commands.step(1))),
+  step100: () => (replaying() ? replay.stepSeconds(1) : app.fire(commands.step(100))),
   reset: () => app.fire(commands.reset()),
   estop: () => {
     help.close();
@@ -139,12 +166,22 @@ installKeys({
   'camera-default': () => camera('default'),
   'camera-follow': () => camera('follow'),
   help: () => help.toggle(),
+  'replay-back': () => replay.stepFrames(-1),
+  'replay-back-1s': () => replay.stepSeconds(-1),
+  'replay-play': replayPlay,
+  'event-prev': () => {
+    if (!replay.jumpToEvent(-1)) app.message('replay: no earlier touch, push or fault in the window');
+  },
+  'event-next': () => {
+    if (!replay.jumpToEvent(1)) app.message('replay: no later touch, push or fault');
+  },
+  live: () => replay.goLive(),
 });
 interaction.installPointer($('view'));
 installSplitter($('splitter'), $('plot-column'));
 
 // --- start -----------------------------------------------------------------------------------
 hud.showState('connecting', 'starting');
-const frameCost = startFrameLoop(app, interaction);
+const frameCost = startFrameLoop(app, interaction, timeline);
 installAutomation(app, frameCost, help);
 void life.start();

@@ -196,9 +196,17 @@ export class Plots {
     return Math.max(200, this.container.clientWidth - 8);
   }
 
+  /// Empties every plot (a replay refills them through addTelemetry and addTiming).
+  clear(): void {
+    for (const p of this.plots) {
+      p.buffer.clear();
+      p.dirty = true;
+    }
+  }
+
   /// Fills the buffers from the hello's history (the last 10 s at 50 Hz), so that a tab that
   /// joins a running session shows the recent past at once.
-  private prefill(hello: Hello): void {
+  prefill(hello: Hello): void {
     const cols = hello.history.columns;
     const index = new Map(cols.map((c, i) => [c, i]));
     const tcol = index.get('t');

@@ -92,4 +92,18 @@ export class Rest {
     if (!res.ok) throw new Error(`CSV export: HTTP ${res.status}`);
     return res.blob();
   }
+
+  /// The server's MCAP recordings (serve --data-dir), newest first; throws when it keeps none.
+  async recordingNames(): Promise<string[]> {
+    const list = await this.json('GET', '/recordings');
+    const recs = list.recordings as { name: string; age_s: number }[];
+    return recs.sort((a, b) => a.age_s - b.age_s).map((r) => r.name);
+  }
+
+  /// One recording's bytes (a live one up to its last flushed chunk).
+  async recording(name: string): Promise<Uint8Array> {
+    const res = await fetch(`${this.base}/recordings/${encodeURIComponent(name)}`, { headers: this.headers(false) });
+    if (!res.ok) throw new Error(`GET recording ${name}: HTTP ${res.status}`);
+    return new Uint8Array(await res.arrayBuffer());
+  }
 }

@@ -10,7 +10,7 @@ import { OBJLoader } from 'three/addons/loaders/OBJLoader.js';
 import { PLYLoader } from 'three/addons/loaders/PLYLoader.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { mergeVertices } from 'three/addons/utils/BufferGeometryUtils.js';
-import type { Geometry, Hello, Pose, Scene, Telemetry, Vec3 } from './protocol';
+import type { Geometry, Hello, Pose, Quat, Scene, Telemetry, Vec3 } from './protocol';
 
 export const overlayNames = [
   'contact points',
@@ -694,6 +694,13 @@ export class SceneView {
 
   get objectName(): string | null {
     return this.objectMesh?.name ?? null;
+  }
+
+  /// The object's drawn pose (world): position (m) and quaternion (w, x, y, z).
+  objectPose(): { p: Vec3; q: Quat } | null {
+    const m = this.objectMesh;
+    if (!m) return null;
+    return { p: [m.position.x, m.position.y, m.position.z], q: [m.quaternion.w, m.quaternion.x, m.quaternion.y, m.quaternion.z] };
   }
 
   get objectPosition(): THREE.Vector3 | null {

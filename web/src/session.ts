@@ -111,12 +111,24 @@ export class SessionLife {
     const app = this.app;
     const first = !app.hello;
     const sameSession = app.hello?.session.id === h.session.id;
+    // Another session, or the same one gone back in time (a reset, a restarted server): the live
+    // window starts anew.
+    const last = app.window.telemetry.at(-1);
+    if (!sameSession || (last && h.session.t_s < last.t_s)) {
+      app.window.clear();
+      if (!app.replay.current.hello) app.replay.goLive();
+    }
+    for (const e of h.recent_events) app.window.addEvent(e);
     app.hello = h;
     app.sessionId = h.session.id;
     app.hud.showHello(h);
-    app.view.build(h);
-    app.plots.build(h);
-    if (app.plots.paused) app.plots.setPaused(true);
+    // While a file is replayed, the view and plots keep its scene (the session's comes back live).
+    if (!app.replay.current.hello) {
+      app.view.build(h);
+      app.plots.build(h);
+      app.builtFor = h;
+      if (app.plots.paused) app.plots.setPaused(true);
+    }
     app.serverParams = Object.fromEntries(h.params.map((s) => [s.key, s.value ?? NaN]));
     app.panel.build(h.params, app.scenarioNames.length ? app.scenarioNames : [h.session.scenario], h.scene.objects.map((o) => o.name), {
       scenario: h.session.scenario,
@@ -136,13 +148,16 @@ export class SessionLife {
   onMessage(m: ServerMessage): void {
     const app = this.app;
     switch (m.op) {
+      // Into the live window always; into the plots while they show live (a replay feeds them).
       case 'telemetry':
         app.lastTelemetry = m;
-        app.plots.addTelemetry(m);
+        app.window.addTelemetry(m);
+        if (app.replay.isLive) app.plots.addTelemetry(m);
         break;
       case 'timing':
         app.lastTiming = m;
-        app.plots.addTiming(m);
+        app.window.addTiming(m);
+        if (app.replay.isLive) app.plots.addTiming(m);
         break;
       case 'event':
         this.onEvent(m);
@@ -158,7 +173,14 @@ export class SessionLife {
 
   private onEvent(e: EventMessage): void {
     const app = this.app;
+    app.window.addEvent(e);
     const v = e.values.map((x) => x ?? 0);
+    // The arrows belong to the live view (a replay draws its own frames).
+    if (!app.replay.isLive) {
+      if (e.type === 'params_changed') void this.refreshParams();
+      app.message(`${e.t_s.toFixed(2)} s: ${describeEvent(e, app.hello?.scene.pads)}`, eventKind(e.type));
+      return;
+    }
     if (e.type === 'impulse') app.view.showImpulse([v[0], v[1], v[2]], [v[3], v[4], v[5]], performance.now());
     if (e.type === 'push_applied' && app.lastTelemetry) app.view.showImpulse([v[0], v[1], v[2]], app.objectPoint()!, performance.now());
     if (e.type === 'params_changed') void this.refreshParams();
