@@ -65,6 +65,12 @@ export class Interaction {
       'pointerdown',
       (ev) => {
         if (!(ev.ctrlKey || ev.metaKey || ev.shiftKey) || ev.button !== 0 || !this.app.hello) return;
+        // The view shows the past while replaying: a pull or a push there would act on where the
+        // object was, not where it is.
+        if (!this.app.replay.isLive) {
+          this.app.message('replaying: L or End for live, then pull or push the object');
+          return;
+        }
         const hit = view.pick(ev.clientX, ev.clientY);
         if (!hit) return; // not on the object: the orbit camera pans as usual
         ev.stopPropagation();

@@ -29,7 +29,7 @@ import { pageToken, Rest } from './rest';
 import { type CameraPreset, SceneView } from './scene';
 import { SessionLife } from './session';
 import { Timeline } from './timeline';
-import { recordingFromMcap } from './mcap';
+import { readRecording } from './mcap';
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 
@@ -73,9 +73,14 @@ const replay = app.replay;
 /// Replays an MCAP recording (from disk or the server) in the view and the plots; L goes live.
 async function openRecording(name: string, bytes: () => Promise<Uint8Array>): Promise<void> {
   try {
-    const rec = recordingFromMcap(await bytes(), name);
+    app.message(`reading ${name}...`);
+    const t0 = performance.now();
+    const data = await bytes();
+    const t1 = performance.now();
+    const rec = await readRecording(data, name);
     replay.open(rec);
-    app.message(`replaying ${name}: ${rec.rows} states, ${rec.events.length} events (L or End: live again)`);
+    const s = (ms: number) => (ms / 1000).toFixed(1);
+    app.message(`replaying ${name}: ${rec.rows} states, ${rec.events.length} events (fetched in ${s(t1 - t0)} s, read in ${s(performance.now() - t1)} s; L or End: live again)`);
   } catch (e) {
     app.message(`cannot replay ${name}: ${(e as Error).message}`, 'error');
   }

@@ -4,7 +4,7 @@
 import { spawnSync } from 'node:child_process';
 import { McapWriter, TempBuffer } from '@mcap/core';
 import { describe, expect, it } from 'vitest';
-import { recordingFromMcap } from './mcap';
+import { recordingFromMcap, rowTime } from './mcap';
 
 const scene = {
   frame: 'world',
@@ -51,7 +51,7 @@ async function recording(compress: boolean): Promise<Uint8Array> {
 describe('recordingFromMcap', () => {
   for (const compress of [false, true])
     it.skipIf(compress && !zstdCommand)(`reads the scene, the state as frames and the events (${compress ? 'zstd' : 'plain'} chunks)`, async () => {
-      const r = recordingFromMcap(await recording(compress), 'test.mcap');
+      const r = await recordingFromMcap(await recording(compress), 'test.mcap');
       expect(r.rows).toBe(1001);
       expect(r.hello.scene.object).toBe('sphere');
       expect(r.hello.session.physics).toBe('none');
@@ -73,14 +73,23 @@ describe('recordingFromMcap', () => {
 
   it('reads a file cut short up to its last whole chunk', async () => {
     const bytes = await recording(false);
-    const r = recordingFromMcap(bytes.subarray(0, Math.floor(bytes.byteLength / 2)), 'cut.mcap');
+    const r = await recordingFromMcap(bytes.subarray(0, Math.floor(bytes.byteLength / 2)), 'cut.mcap');
     expect(r.telemetry.length).toBeGreaterThan(20);
     expect(r.telemetry.length).toBeLessThan(201);
     const last = r.telemetry.at(-1)!;
     expect(last.object.p[0]).toBeCloseTo(0.1 * last.t_s, 12);
   });
 
-  it('refuses a file that is not a graspd recording', () => {
-    expect(() => recordingFromMcap(new Uint8Array([1, 2, 3]), 'x.mcap')).toThrow();
+  it('refuses a file that is not a graspd recording', async () => {
+    await expect(recordingFromMcap(new Uint8Array([1, 2, 3]), 'x.mcap')).rejects.toThrow();
+  });
+});
+
+describe('rowTime', () => {
+  const enc = (s: string) => new TextEncoder().encode(s);
+  it("reads a state row's time from its first column without parsing the row", () => {
+    expect(rowTime(enc('{"t":1.234,"eps_grasp":0.5}'))).toBe(1.234);
+    expect(rowTime(enc('{"t":-2e-3}'))).toBe(-0.002);
+    expect(rowTime(enc('{"eps_grasp":0.5,"t":1}'))).toBeNaN();
   });
 });

@@ -21,7 +21,9 @@ export interface McapRecording extends ReplaySource {
 
 const decompressHandlers = {
   zstd: (data: Uint8Array, size: bigint) => {
-    const out = decompress(data, new Uint8Array(Number(size)));
+    // Without an output buffer: fzstd 0.1.1 is 7x slower given one (5.0 s against 0.67 s for a
+    // 36 MB hold recording here; @foxglove/wasm-zstd: 0.57 s).
+    const out = decompress(data);
     if (out.byteLength !== Number(size)) throw new Error(`zstd chunk: ${out.byteLength} bytes, ${size} expected`);
     return out;
   },
@@ -29,15 +31,21 @@ const decompressHandlers = {
 
 type Row = Record<string, number | null | undefined>;
 
-/// Every message of the file by topic (JSON), in file order; a cut file ends at its last whole record.
-export function readMcapMessages(bytes: Uint8Array): { topics: Map<string, unknown[]>; metadata: Record<string, string> } {
+/// Every message of the file by topic (its bytes), in file order; a cut file ends at its last
+/// whole record. It gives the page back every `slice_ms` of work (a large file takes seconds:
+/// the WebSocket and the frames go on meanwhile).
+export async function readMcapMessages(bytes: Uint8Array, slice_ms = 30): Promise<{ topics: Map<string, Uint8Array[]>; metadata: Record<string, string> }> {
   const reader = new McapStreamReader({ decompressHandlers, validateCrcs: true });
   reader.append(bytes);
   const channels = new Map<number, string>();
-  const topics = new Map<string, unknown[]>();
+  const topics = new Map<string, Uint8Array[]>();
   const metadata: Record<string, string> = {};
-  const text = new TextDecoder();
+  let sliceStart = performance.now();
   for (;;) {
+    if (performance.now() - sliceStart > slice_ms) {
+      await new Promise((r) => setTimeout(r, 0));
+      sliceStart = performance.now();
+    }
     let r: TypedMcapRecord | undefined;
     try {
       r = reader.nextRecord();
@@ -53,10 +61,19 @@ export function readMcapMessages(bytes: Uint8Array): { topics: Map<string, unkno
       if (!topic) continue;
       let list = topics.get(topic);
       if (!list) topics.set(topic, (list = []));
-      list.push(JSON.parse(text.decode(r.data)));
+      list.push(r.data);
     }
   }
   return { topics, metadata };
+}
+
+const text = new TextDecoder();
+const parse = (b: Uint8Array): unknown => JSON.parse(text.decode(b));
+/// The time of a state row from its first bytes (`{"t":1.234,...`: the first column), without
+/// parsing the row; NaN when it does not start so.
+export function rowTime(b: Uint8Array): number {
+  const m = /^\{"t":(-?[0-9.eE+-]+)[,}]/.exec(text.decode(b.subarray(0, 40)));
+  return m ? Number(m[1]) : NaN;
 }
 
 const identity = (): Pose => ({ p: [0, 0, 0], q: [1, 0, 0, 0] });
@@ -97,25 +114,33 @@ export function frameFromRow(row: Row, scene: Scene, seq: number): Telemetry {
 }
 
 /// A graspd recording as a replay source; frames at most one per `frame_dt_s` of session time.
-export function recordingFromMcap(bytes: Uint8Array, label: string, frame_dt_s = 0.005): McapRecording {
-  const { topics, metadata } = readMcapMessages(bytes);
-  const sceneMsg = topics.get('/graspd/scene')?.[0] as { scene?: Scene; scenario?: string; object?: string } | undefined;
+export async function recordingFromMcap(bytes: Uint8Array, label: string, frame_dt_s = 0.005, slice_ms = 30): Promise<McapRecording> {
+  const { topics, metadata } = await readMcapMessages(bytes, slice_ms);
+  const sceneBytes = topics.get('/graspd/scene')?.[0];
+  const sceneMsg = (sceneBytes ? parse(sceneBytes) : undefined) as { scene?: Scene; scenario?: string; object?: string } | undefined;
   const scene = sceneMsg?.scene;
   if (!scene || !scene.robot) throw new Error(`${label}: no /graspd/scene message (not a graspd recording?)`);
-  const rows = (topics.get('/graspd/state') ?? []) as Row[];
+  const rows = topics.get('/graspd/state') ?? [];
   if (!rows.length) throw new Error(`${label}: no /graspd/state message`);
+  // Only the rows kept are parsed (one in five at 1 kHz): their time is read from their start.
   const telemetry: Telemetry[] = [];
   let next = -Infinity;
-  rows.forEach((row, i) => {
-    const t = typeof row.t === 'number' ? row.t : NaN;
-    if (!(t >= next) && i !== rows.length - 1) return;
-    const f = frameFromRow(row, scene, i);
+  let sliceStart = performance.now();
+  for (let i = 0; i < rows.length; ++i) {
+    if (performance.now() - sliceStart > slice_ms) {
+      await new Promise((r) => setTimeout(r, 0));
+      sliceStart = performance.now();
+    }
+    const t = rowTime(rows[i]);
+    // Skipped: a row within frame_dt_s after the last kept (not the last row, not a reset's).
+    if (t < next && t >= next - frame_dt_s && i !== rows.length - 1) continue;
+    const f = frameFromRow(parse(rows[i]) as Row, scene, i);
     if (telemetry.length && f.t_s < telemetry[telemetry.length - 1].t_s) telemetry.length = 0; // a reset: the file's last run
     telemetry.push(f);
-    next = t + frame_dt_s - 1e-9;
-  });
+    next = f.t_s + frame_dt_s - 1e-9;
+  }
   const first = telemetry[0]?.t_s ?? 0;
-  const events = ((topics.get('/graspd/events') ?? []) as EventMessage[]).filter((e) => typeof e.t_s === 'number' && e.t_s >= first);
+  const events = (topics.get('/graspd/events') ?? []).map((b) => parse(b) as EventMessage).filter((e) => typeof e.t_s === 'number' && e.t_s >= first);
   const physics = metadata.physics === 'none' ? 'none' : 'ode';
   const hello: Hello = {
     op: 'hello',
@@ -143,4 +168,23 @@ export function recordingFromMcap(bytes: Uint8Array, label: string, frame_dt_s =
     recent_events: [],
   };
   return { label, hello, telemetry, timing: [], events, rows: rows.length };
+}
+
+/// recordingFromMcap in a Web Worker (mcapworker.ts); on the page's thread, in slices, where
+/// workers are not available.
+export function readRecording(bytes: Uint8Array, label: string): Promise<McapRecording> {
+  if (typeof Worker === 'undefined') return recordingFromMcap(bytes, label, 0.005, 100);
+  return new Promise((resolve, reject) => {
+    const worker = new Worker(new URL('./mcapworker.ts', import.meta.url), { type: 'module' });
+    worker.onmessage = (ev: MessageEvent<{ ok: boolean; rec?: McapRecording; error?: string }>) => {
+      worker.terminate();
+      if (ev.data.ok && ev.data.rec) resolve(ev.data.rec);
+      else reject(new Error(ev.data.error ?? 'the reader failed'));
+    };
+    worker.onerror = (ev) => {
+      worker.terminate();
+      reject(new Error(ev.message || 'the reader failed'));
+    };
+    worker.postMessage({ bytes, label }, [bytes.buffer]);
+  });
 }

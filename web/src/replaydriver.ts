@@ -29,6 +29,11 @@ export class ReplayDriver {
       return app.lastTelemetry;
     }
     const src = clock.current;
+    // The live window started anew under the replay (a reset, another session): live again.
+    if (src === app.window && this.shownSource === src && app.window.generation !== this.shownGeneration) {
+      clock.goLive();
+      return this.frame(0);
+    }
     const frames = src.telemetry;
     if (!frames.length) return null;
     if (Number.isNaN(this.shown_s) && app.plots.paused) app.plots.setPaused(false);

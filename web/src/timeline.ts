@@ -6,6 +6,9 @@
 
 import { markerKind, type MarkerKind, type ReplayClock, replaySpeeds, sourceRange } from './replay';
 
+/// The menu value that opens the file dialog.
+const DISK = '\u0000disk';
+
 export const markerColors: Record<MarkerKind, string> = { touch: '#06d6a0', push: '#ffd166', fault: '#ef476f' };
 
 /// The x (px) of time `t_s` on a track `width_px` wide over [from, to]; the inverse below.
@@ -50,11 +53,11 @@ export class Timeline {
       return b;
     };
     this.liveButton = button('tl-live', 'live', 'back to live (L or End)', () => clock.goLive());
-    button('tl-prev', '⏮', 'previous event: touch, push or fault ([)', () => void clock.jumpToEvent(-1));
-    button('tl-back', '◀', 'one frame back (←; Shift+←: 1 s)', () => clock.stepFrames(-1));
+    button('tl-prev', '«', 'previous event: touch, push or fault ([)', () => void clock.jumpToEvent(-1));
+    button('tl-back', '‹', 'one frame back (←; Shift+←: 1 s)', () => clock.stepFrames(-1));
     this.playButton = button('tl-play', '▶', 'play / pause the replay (K; Space while replaying)', () => clock.togglePlay());
-    button('tl-fwd', '▶|', 'one frame forward (→ while replaying; Shift+→: 1 s)', () => clock.stepFrames(1));
-    button('tl-next', '⏭', 'next event: touch, push or fault (])', () => void clock.jumpToEvent(1));
+    button('tl-fwd', '›', 'one frame forward (→ while replaying; Shift+→: 1 s)', () => clock.stepFrames(1));
+    button('tl-next', '»', 'next event: touch, push or fault (])', () => void clock.jumpToEvent(1));
     this.speed = document.createElement('select');
     this.speed.id = 'tl-speed';
     this.speed.title = 'replay speed';
@@ -74,6 +77,7 @@ export class Timeline {
     this.label.id = 'tl-time';
     host.appendChild(this.label);
 
+    // One menu opens a file from disk or one of the server's recordings (listed when it opens).
     const file = document.createElement('input');
     file.type = 'file';
     file.accept = '.mcap';
@@ -84,33 +88,36 @@ export class Timeline {
       file.value = '';
     };
     host.appendChild(file);
-    if (hooks.openFile) button('tl-open', 'open…', 'replay an MCAP recording from disk', () => file.click());
     this.recordings = document.createElement('select');
     this.recordings.id = 'tl-recordings';
-    this.recordings.title = "replay one of the server's recordings (serve --data-dir)";
-    this.recordings.hidden = !hooks.listRecordings;
-    this.recordings.add(new Option('recordings', ''));
+    this.recordings.title = "replay an MCAP recording: a file on disk, or one of the server's (serve --data-dir)";
+    this.recordings.add(new Option('open…', ''));
+    if (hooks.openFile) this.recordings.add(new Option('a file on disk…', DISK));
     this.recordings.onfocus = () => void this.fillRecordings(hooks);
+    this.recordings.onpointerdown = () => void this.fillRecordings(hooks);
     this.recordings.onchange = () => {
       const name = this.recordings.value;
       this.recordings.value = '';
       this.recordings.blur();
-      if (name && hooks.openRecording) hooks.openRecording(name);
+      if (name === DISK) file.click();
+      else if (name && hooks.openRecording) hooks.openRecording(name);
     };
     host.appendChild(this.recordings);
     this.update(0, true);
   }
 
+  /// The server's recordings under the menu's first entries (none listed when it keeps none).
   private async fillRecordings(hooks: TimelineHooks): Promise<void> {
     if (!hooks.listRecordings) return;
+    let names: string[] = [];
     try {
-      const names = await hooks.listRecordings();
-      while (this.recordings.options.length > 1) this.recordings.remove(1);
-      for (const n of names) this.recordings.add(new Option(n, n));
-      if (!names.length) this.recordings.options[0].text = 'no recordings';
+      names = await hooks.listRecordings();
     } catch {
-      this.recordings.options[0].text = 'no recordings (serve --data-dir)';
+      /* the server keeps no recordings (no --data-dir) */
     }
+    const fixed = hooks.openFile ? 2 : 1;
+    while (this.recordings.options.length > fixed) this.recordings.remove(fixed);
+    for (const n of names) this.recordings.add(new Option(`server: ${n}`, n));
   }
 
   /// Click or drag on the track: the cursor goes there (replay starts from live).
@@ -162,15 +169,14 @@ export class Timeline {
     this.lastDraw_ms = now_ms;
     this.host.classList.toggle('replaying', !c.isLive);
     this.liveButton.classList.toggle('on', c.isLive);
-    this.playButton.textContent = c.playing ? '❚❚' : '▶';
+    this.playButton.textContent = c.playing ? 'II' : '▶';
     if (this.speed.value !== String(c.speed)) this.speed.value = String(c.speed);
+    // Short (the row is shared with the track): a file's name is in the tooltip.
     if (!r) this.label.textContent = 'no frames yet';
-    else if (c.isLive) this.label.textContent = `live · ${(r.to - r.from).toFixed(1)} s to replay`;
-    else {
-      const src = c.current.hello ? `${c.current.label}: ` : 'replay ';
-      const behind = c.current.hello ? `of ${r.to.toFixed(1)} s` : `(${(c.time - r.to).toFixed(1)} s)`;
-      this.label.textContent = `${src}t = ${c.time.toFixed(3)} s ${behind}`;
-    }
+    else if (c.isLive) this.label.textContent = `live · ${(r.to - r.from).toFixed(1)} s back`;
+    else if (c.current.hello) this.label.textContent = `file ${c.time.toFixed(3)} / ${r.to.toFixed(1)} s`;
+    else this.label.textContent = `t ${c.time.toFixed(3)} s (${(c.time - r.to).toFixed(1)} s)`;
+    this.label.title = c.isLive ? 'the live window: what this page received of the session, the last 60 s' : `replaying ${c.current.label} (behind the newest frame): L or End for live`;
     this.draw(r);
   }
 
