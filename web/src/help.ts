@@ -18,6 +18,14 @@ export class HelpOverlay {
     box.appendChild(h);
     box.appendChild(this.table('keys', keyBindings.map((b) => [b.label, b.help])));
     box.appendChild(this.table('mouse (in the 3D view)', mouseBindings.map((b) => [b.label, b.help])));
+    const replay = document.createElement('p');
+    replay.id = 'help-replay';
+    replay.textContent =
+      'Replay: the timeline under the view holds what this page received of the session, frame by frame, for the last 60 s ' +
+      '(from when it joined; a reset starts it anew), or an MCAP recording from its open menu (a file on disk or the server\'s, ' +
+      'serve --data-dir: the robot\'s links and the orientations are not in a recording, the plots are complete). ' +
+      'Marks: touch green, push yellow, fault red. The view and every plot follow the cursor; the session runs on meanwhile.';
+    box.appendChild(replay);
     const foot = document.createElement('p');
     foot.textContent = 'Press ? or click anywhere to close. The header buttons do the same as the keys; the panel on the left sets parameters and disturbance sizes.';
     box.appendChild(foot);
