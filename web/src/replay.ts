@@ -75,10 +75,6 @@ class Ring<T extends { t_s: number }> {
     if (cut > 256) this.items = this.items.slice(cut);
     return true;
   }
-  trimmedTo(from_s: number): T[] {
-    const i = this.items.findIndex((x) => x.t_s >= from_s);
-    return i <= 0 ? this.items : this.items.slice(i);
-  }
 }
 
 /// The live window: the frames and events this page received, the last LIVE_WINDOW_S seconds.
