@@ -3,8 +3,8 @@
 // recording (the REST export) has it at that tick; every plot ends at the replayed time; Space
 // plays the replay (the session runs on), ← steps back, L is live again. Then the session's MCAP
 // recording (serve --data-dir) is replayed from the server's list, and its drawn object is
-// checked against the same export. The replay's screenshot goes to docs/images/replay.png (the
-// README's) as well as $GRASPD_SCREENSHOTS.
+// checked against the same export. The replay's screenshot goes to $GRASPD_SCREENSHOTS, and with
+// GRASPD_UPDATE_DOC_IMAGES=1 also to docs/images/replay.png (the README's).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { mkdtempSync, mkdirSync, rmSync, copyFileSync } from 'node:fs';
@@ -96,16 +96,26 @@ test('replay: scrub to the push, the drawn object matches the recording, plots f
     assert.ok(figures.drawn_vs_recording_after_push_m < 1e-6, `0.6 s after the push too: ${figures.drawn_vs_recording_after_push_m} m`);
     await screenshot(page, 'replay');
     await page.setViewportSize({ width: 1280, height: 720 });
-    mkdirSync(path.join(sourceDir, 'docs/images'), { recursive: true });
-    copyFileSync(path.join(process.env.GRASPD_SCREENSHOTS ?? path.join(sourceDir, 'build/screenshots'), 'replay.png'), path.join(sourceDir, 'docs/images/replay.png'));
+    // The README's picture is refreshed only on request (a test run leaves the sources as they are).
+    if (process.env.GRASPD_UPDATE_DOC_IMAGES === '1') {
+      mkdirSync(path.join(sourceDir, 'docs/images'), { recursive: true });
+      copyFileSync(path.join(process.env.GRASPD_SCREENSHOTS ?? path.join(sourceDir, 'build/screenshots'), 'replay.png'), path.join(sourceDir, 'docs/images/replay.png'));
+    }
 
     // 0.5 s before the push by the track (a click on it), then the frame there matches the recording too.
     const r = await g(page, () => window.graspd.replay.range());
     const track = await page.locator('#tl-track').boundingBox();
     const tClick = push.t_s - 0.5;
-    await page.mouse.click(track.x + ((tClick - r.from) / (r.to - r.from)) * track.width, track.y + track.height / 2);
+    const fraction = (tClick - r.from) / (r.to - r.from);
+    await page.mouse.click(track.x + fraction * track.width, track.y + track.height / 2);
     const before = await drawn(page);
-    assert.ok(Math.abs(before.time - tClick) < ((r.to - r.from) / track.width) * 2, `the click put the cursor at ${before.time} (aimed ${tClick})`);
+    // The session runs on, so the window may have grown between reading its range and the click:
+    // the cursor lands where that fraction of the track is, at the range of either moment (2 px).
+    const r2 = await g(page, () => window.graspd.replay.range());
+    const aimed = [tClick, r2.from + fraction * (r2.to - r2.from)];
+    const px = ((r2.to - r2.from) / track.width) * 2;
+    assert.ok(before.time > Math.min(...aimed) - px && before.time < Math.max(...aimed) + px,
+      `the click put the cursor at ${before.time} (aimed ${aimed.join(' to ')})`);
     const rowBefore = await recordedRow(server.api, id, before.frame.t_s);
     figures.drawn_vs_recording_before_push_m = dist(before.pose.p, [rowBefore.obj_x, rowBefore.obj_y, rowBefore.obj_z]);
     assert.ok(figures.drawn_vs_recording_before_push_m < 1e-6, `before the push too: ${figures.drawn_vs_recording_before_push_m} m`);
@@ -118,7 +128,9 @@ test('replay: scrub to the push, the drawn object matches the recording, plots f
     const liveT0 = await g(page, () => window.graspd.lastTelemetry.t_s);
     await page.keyboard.press(' ');
     assert.equal(await g(page, () => window.graspd.replay.playing), true, 'Space plays the replay');
-    await page.waitForFunction((t) => window.graspd.replay.time > t + 0.2, back.time, { timeout: 240000 });
+    // 0.3 s of replay, so the plots (which end at the last frame at or before the cursor, up to a
+    // telemetry frame behind it) are surely 0.2 s on.
+    await page.waitForFunction((t) => window.graspd.replay.time > t + 0.3, back.time, { timeout: 240000 });
     await page.keyboard.press(' ');
     assert.equal(await g(page, () => window.graspd.replay.playing), false, 'Space pauses it');
     const played = await drawn(page);
