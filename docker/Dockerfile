@@ -29,7 +29,7 @@ RUN bash scripts/setup.sh
 
 COPY . .
 RUN bash scripts/build.sh \
- && bash docker/runtime-packages.sh build/server/graspd build/plugins/udp/graspd-fake-robot \
+ && bash docker/runtime-packages.sh build/server/graspd build/engine/graspd-mesh-import build/plugins/udp/graspd-fake-robot \
       build/plugins/libgraspd_driver_udp.so > /opt/runtime-packages.txt \
  && cat /opt/runtime-packages.txt
 
@@ -40,7 +40,7 @@ RUN bash scripts/setup.sh --tests
 RUN bash scripts/test.sh
 CMD ["bash", "scripts/test.sh"]
 
-# ---- runtime: graspd, the udp driver plugin, graspd-fake-robot, their shared libraries, the
+# ---- runtime: graspd, its mesh importer, the udp driver plugin, graspd-fake-robot, their shared libraries, the
 #      assets and the web client ------------------------------------------------------------
 FROM debian:bookworm-slim AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
@@ -52,6 +52,9 @@ RUN apt-get update \
  && useradd --system --create-home graspd
 COPY --from=build /opt/graspd/build/server/graspd /usr/local/bin/graspd
 COPY --from=build /opt/graspd/build/plugins/udp/graspd-fake-robot /usr/local/bin/graspd-fake-robot
+# assimp in a child process, stopped after a time limit (engine/geometry/mesh_import.hpp): graspd
+# looks for it where it is installed (CMAKE_INSTALL_PREFIX /usr/local).
+COPY --from=build /opt/graspd/build/engine/graspd-mesh-import /usr/local/lib/graspd/graspd-mesh-import
 # The plugin folder graspd looks in when installed (CMAKE_INSTALL_PREFIX /usr/local): --driver udp.
 COPY --from=build /opt/graspd/build/plugins/libgraspd_driver_udp.so /usr/local/lib/graspd/plugins/
 COPY --from=build /opt/graspd/assets /opt/graspd/assets

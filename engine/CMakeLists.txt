@@ -12,7 +12,17 @@ function(graspd_engine_part name)
   target_link_libraries(graspd_${name} PUBLIC Eigen3::Eigen ${P_DEPS} PRIVATE ${P_PRIVATE_LIBS})
 endfunction()
 
-graspd_engine_part(geometry PRIVATE_LIBS PkgConfig::ASSIMP ${QHULL_R} ${HACD_LIB})
+# graspd-mesh-import reads mesh files with assimp in a child process (engine/geometry/mesh_import.hpp):
+# assimp loops forever on some malformed files, and a crash there must not take the server along.
+add_library(graspd_mesh_reader STATIC geometry/importer/mesh_reader.cpp)
+target_include_directories(graspd_mesh_reader PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(graspd_mesh_reader PUBLIC Eigen3::Eigen PRIVATE PkgConfig::ASSIMP)
+add_executable(graspd-mesh-import geometry/importer/main.cpp)
+target_link_libraries(graspd-mesh-import PRIVATE graspd_mesh_reader)
+graspd_engine_part(geometry DEPS graspd_mesh_reader PRIVATE_LIBS ${QHULL_R} ${HACD_LIB})
+add_dependencies(graspd_geometry graspd-mesh-import)
+target_compile_definitions(graspd_geometry PRIVATE GRASPD_BUILD_MESH_IMPORTER="$<TARGET_FILE:graspd-mesh-import>"
+  GRASPD_INSTALL_MESH_IMPORTER="${CMAKE_INSTALL_PREFIX}/lib/graspd/graspd-mesh-import")
 target_include_directories(graspd_geometry PRIVATE ${QHULL_INCLUDE} ${HACD_INCLUDE})
 graspd_engine_part(model DEPS graspd_geometry nlohmann_json::nlohmann_json PRIVATE_LIBS PkgConfig::URDFDOM)
 target_compile_definitions(graspd_model PRIVATE GRASPD_DEFAULT_ASSET_DIR="${GRASPD_ASSET_DIR}")

@@ -218,6 +218,15 @@ int run(const RunOptions& o) {
 
 
 /// `graspd run`: its options into `o`.
+/// The loaders' limits, the same for `run` and `serve`.
+void add_load_limit_options(CLI::App& cmd, graspd::engine::LoadLimits& limits) {
+  cmd.add_option("--max-file-bytes", limits.max_file_bytes, "largest file any loader reads (config, hand, URDF, mesh)")
+      ->capture_default_str()->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 32));
+  cmd.add_option("--mesh-import-seconds", limits.mesh_import.max_seconds,
+                 "time assimp may take to read one mesh file (in a child process, stopped after it)")
+      ->capture_default_str()->check(graspd::server::finite_range(0.1, 600));
+}
+
 CLI::App* add_run_command(CLI::App& app, RunOptions& o) {
   CLI::App* run_cmd = app.add_subcommand("run", "run a scenario headless, as fast as it can (deterministic)");
   run_cmd->add_option("--scenario", o.scenario, "scenario name (graspd scenarios)")->capture_default_str();
@@ -233,8 +242,7 @@ CLI::App* add_run_command(CLI::App& app, RunOptions& o) {
   run_cmd->add_option("--object", o.object, "built-in object name or a mesh file (OBJ, STL, PLY, glTF)");
   run_cmd->add_option("--seed", o.seed, "seed of every random source (an integer in [0, 2^64-1])")
       ->capture_default_str()->check(graspd::server::UnsignedInteger);
-  run_cmd->add_option("--max-file-bytes", o.limits.max_file_bytes, "largest file any loader reads (config, hand, URDF, mesh)")
-      ->capture_default_str()->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 32));
+  add_load_limit_options(*run_cmd, o.limits);
   run_cmd->add_option("--set", o.assignments, "key=value (graspd params lists the keys)");
   run_cmd->add_option("--profile", o.profile, "graspd (default) or paper: Eqns (18)-(29) with every departure off (docs/grasp-math.md)");
   run_cmd->add_option("--config", o.config, "scene configuration (default: assets/config/default.json)");
@@ -272,8 +280,7 @@ CLI::App* add_serve_command(CLI::App& app, ServeCommand& c) {
       ->capture_default_str()->check(CLI::Range(1, 4096));
   serve_cmd->add_option("--header-timeout", serve_o.config.header_timeout_s, "seconds for a request's header to arrive")
       ->capture_default_str()->check(graspd::server::finite_range(0.1, 300));
-  serve_cmd->add_option("--max-file-bytes", serve_o.limits.max_file_bytes, "largest file any loader reads (config, hand, URDF, mesh)")
-      ->capture_default_str()->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 32));
+  add_load_limit_options(*serve_cmd, serve_o.limits);
   serve_cmd->add_option("--config", serve_o.scene_config, "scene configuration (default: assets/config/default.json)");
   serve_cmd->add_option("--allow-origin", serve_o.config.allowed_origins,
                         "WebSocket Origin allowed (repeat; default: the server's own)");

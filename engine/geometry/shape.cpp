@@ -3,6 +3,7 @@
 #include "engine/geometry/shape.hpp"
 
 #include "engine/geometry/decomposition.hpp"
+#include "engine/geometry/mesh_import.hpp"
 
 #include <algorithm>
 #include <array>
@@ -20,9 +21,6 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpedantic"
 #pragma GCC diagnostic ignored "-Wunused-parameter"
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #pragma GCC diagnostic pop
 
 // qhull last (qhull_run.hpp includes it): it defines macros such as True/False.
@@ -882,40 +880,16 @@ std::runtime_error mesh_error(const std::string& path, const std::string& what) 
   return std::runtime_error(path + ": " + what);
 }
 
-/// The triangles of every mesh of the scene (faces of three indices), and the vertices of the
-/// meshes that have triangles, scaled.
-void read_triangles(const aiScene& scene, double scale, const std::string& path, LoadedMesh& out) {
-  std::vector<Vec3>& vertices = out.render_vertices_m;
-  std::vector<Eigen::Vector3i>& triangles = out.render_triangles;
-  for (unsigned mi = 0; mi < scene.mNumMeshes; ++mi) {
-    const aiMesh* mesh = scene.mMeshes[mi];
-    if (mesh == nullptr || mesh->mVertices == nullptr) continue;
-    const auto base = static_cast<int>(vertices.size());
-    bool any = false;
-    for (unsigned fi = 0; fi < mesh->mNumFaces; ++fi) {
-      const aiFace& f = mesh->mFaces[fi];
-      if (f.mNumIndices != 3) continue;
-      if (f.mIndices[0] >= mesh->mNumVertices || f.mIndices[1] >= mesh->mNumVertices ||
-          f.mIndices[2] >= mesh->mNumVertices) {
-        throw mesh_error(path, "a triangle refers to a missing vertex");
-      }
-      triangles.emplace_back(base + static_cast<int>(f.mIndices[0]),
-                             base + static_cast<int>(f.mIndices[1]),
-                             base + static_cast<int>(f.mIndices[2]));
-      any = true;
-    }
-    if (!any) continue;
-    for (unsigned vi = 0; vi < mesh->mNumVertices; ++vi) {
-      const aiVector3D& v = mesh->mVertices[vi];
-      const Vec3 p = scale * Vec3(v.x, v.y, v.z);
-      if (!p.allFinite()) {
-        throw mesh_error(path, "non-finite vertex coordinate (mesh " + std::to_string(mi) + ", vertex " +
-                                   std::to_string(vi) + ")");
-      }
-      vertices.push_back(p);
-    }
+/// The imported triangles, scaled, and checked: every coordinate finite.
+void scale_triangles(MeshTriangles&& imported, double scale, const std::string& path, LoadedMesh& out) {
+  if (imported.triangles.empty()) throw mesh_error(path, "no triangles in the file");
+  out.render_triangles = std::move(imported.triangles);
+  out.render_vertices_m.reserve(imported.vertices.size());
+  for (std::size_t vi = 0; vi < imported.vertices.size(); ++vi) {
+    const Vec3 p = scale * imported.vertices[vi];
+    if (!p.allFinite()) throw mesh_error(path, "non-finite vertex coordinate (vertex " + std::to_string(vi) + ")");
+    out.render_vertices_m.push_back(p);
   }
-  if (triangles.empty()) throw mesh_error(path, "no triangles in the file");
 }
 
 /// The vertices that triangles use (1) and the others (0).
@@ -989,23 +963,20 @@ bool on_hull_surface(const LoadedMesh& out, const std::vector<char>& used, const
 
 }  // namespace
 
-LoadedMesh load_mesh(const std::string& path, double scale, bool decompose) {
+LoadedMesh load_mesh(const std::string& path, double scale, bool decompose, const MeshImportLimits& import_limits) {
   if (!(std::isfinite(scale) && scale > 0.0)) throw mesh_error(path, "the scale must be positive and finite");
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw mesh_error(path, "file not found");
   if (!std::filesystem::is_regular_file(path, ec)) throw mesh_error(path, "not a regular file");
 
-  Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                  aiProcess_PreTransformVertices | aiProcess_SortByPType);
-  if (scene == nullptr) {
-    throw mesh_error(path, std::string("cannot read the mesh: ") + importer.GetErrorString());
+  MeshTriangles imported;
+  try {
+    imported = import_mesh(path, import_limits);
+  } catch (const std::exception& e) {
+    throw mesh_error(path, e.what());
   }
-
   LoadedMesh out;
-  read_triangles(*scene, scale, path, out);
+  scale_triangles(std::move(imported), scale, path, out);
   const std::vector<char> used = used_vertices(out);
   const std::vector<int> hull_vertex_source = hull_of_used(used, path, out);
 

@@ -6,6 +6,7 @@
 #include <variant>
 #include <vector>
 
+#include "engine/geometry/mesh_import.hpp"
 #include "engine/math/se3.hpp"
 
 namespace graspd::engine {
@@ -116,10 +117,12 @@ struct LoadedMesh {
   std::string decomposition_error;  ///< why a non-convex mesh has no parts ("" otherwise)
 };
 
-/// Loads OBJ, STL, PLY or glTF with assimp, scales it, and takes its convex hull. With
+/// Loads OBJ, STL, PLY or glTF with assimp (in a child process within `import_limits`, see
+/// mesh_import.hpp), scales it, and takes its convex hull. With
 /// `decompose`, a closed non-convex mesh is also decomposed into convex parts (see
 /// convex_decomposition) and centred on its own centroid. Throws std::runtime_error naming `path`
 /// and the problem (missing file, unreadable, no triangles, non-finite vertex, degenerate).
-LoadedMesh load_mesh(const std::string& path, double scale = 1.0, bool decompose = false);
+LoadedMesh load_mesh(const std::string& path, double scale = 1.0, bool decompose = false,
+                     const MeshImportLimits& import_limits = {});
 
 }  // namespace graspd::engine

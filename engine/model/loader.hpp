@@ -17,6 +17,7 @@ namespace graspd::engine {
 struct LoadLimits {
   std::uint64_t max_file_bytes = 64ull << 20;  ///< any one file (config, hand, objects, URDF, mesh)
   std::size_t max_links = 1000;                ///< links of a URDF (a 200,000-link chain is refused before parsing)
+  MeshImportLimits mesh_import;                ///< assimp's child process: time, memory, reply size
 };
 
 /// The text of `path`, reading at most `max_bytes` + 1 bytes: more is an error naming the file

@@ -127,7 +127,7 @@ std::optional<LinkGeometry> geometry_from_urdf(const urdf::GeometrySharedPtr& g,
       out.mesh_scale = {m->scale.x, m->scale.y, m->scale.z};
       try {
         check_mesh_file(out.mesh_path, limits);
-        LoadedMesh mesh = load_mesh(out.mesh_path, m->scale.x);
+        LoadedMesh mesh = load_mesh(out.mesh_path, m->scale.x, /*decompose=*/false, limits.mesh_import);
         out.shape = std::move(mesh.hull);
       } catch (const std::exception& e) {
         fail(file, "link '" + link_name + "': " + e.what());
@@ -337,7 +337,7 @@ RobotModel load_urdf(const std::string& urdf_path, const LoadLimits& limits) {
 ObjectModel object_from_mesh(const std::string& path, double mass_kg, double scale,
                              std::vector<std::string>& warnings, const LoadLimits& limits) {
   check_mesh_file(path, limits);
-  LoadedMesh mesh = load_mesh(path, scale, /*decompose=*/true);
+  LoadedMesh mesh = load_mesh(path, scale, /*decompose=*/true, limits.mesh_import);
   ObjectModel obj;
   obj.name = fs::path(path).stem().string();
   obj.mesh_path = path;

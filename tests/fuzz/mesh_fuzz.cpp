@@ -13,6 +13,7 @@ GRASPD_FUZZ_TARGET(mesh) {
   std::vector<std::string> warnings;
   graspd::engine::LoadLimits limits;
   limits.max_file_bytes = 1 << 20;
+  limits.mesh_import.max_seconds = 2.0;  // assimp loops on some files (tests/fuzz/mesh/): an error, not a libFuzzer timeout
   try {
     const auto object = graspd::engine::object_from_mesh(path.string(), 0.1, 1.0, warnings, limits);
     graspd::fuzz::require(std::isfinite(object.rho_m) && object.rho_m > 0, "an object without a finite size");

@@ -38,6 +38,19 @@ refused(['serve', '--port', '0', '--config', '/dev/zero'], /\/dev\/zero: is a de
 refused(['run', '--object', '/dev/zero'], /not a regular file/);
 refused(['run', '--driver', 'udp', '--driver-config', '/dev/zero'], /\/dev\/zero: is a device/);
 refused(['run', '--max-file-bytes', '100'], /--max-file-bytes/);
+for (const s of ['0', 'nan', '-1', '1e9']) refused(['run', '--mesh-import-seconds', s], /--mesh-import-seconds/);
+
+test('a mesh on which assimp loops is refused at the import time limit with the file named', () => {
+  // The fuzzer's PLY (tests/fuzz/mesh/): its first byte picks the extension, the rest is the file.
+  const seed = fs.readFileSync(path.join(sourceDir, 'tests/fuzz/mesh/regression-assimp-ply-hang.seed'));
+  const dir = mkdtempSync(path.join(os.tmpdir(), 'graspd-cli-'));
+  const ply = path.join(dir, 'hang.ply');
+  writeFileSync(ply, seed.subarray(1));
+  const r = graspd(['run', '--object', ply, '--mesh-import-seconds', '1', '--duration', '0.1']);
+  assert.equal(r.status, 1, r.all);
+  assert.ok(r.stderr.includes(`${ply}: assimp did not finish reading the file within 1 s`), r.all);
+  assert.ok(r.s < 10, `took ${r.s} s`);
+});
 refused(['--log-level', 'loud', 'scenarios'], /--log-level/);
 refused(['serve', '--port', '0', '--log-level', 'loud'], /--log-level/);
 
