@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs a libFuzzer target of tests/fuzz for a given time, on its corpus in tests/fuzz/<target>/.
-#   scripts/fuzz.sh TARGET SECONDS     TARGET: command_parser http_request urdf hand_json mesh, or all
+#   scripts/fuzz.sh TARGET SECONDS     TARGET: command_parser http_request urdf hand_json mesh mesh_geometry, or all
 # Builds the targets with Debian's clang (ASan + UBSan + libFuzzer) in $FUZZ_BUILD_DIR
 # (default build-fuzz), installing clang and its runtime first when they are missing (root only).
 # New inputs go to $FUZZ_BUILD_DIR/corpus/<target> (not into the repository); a crash, a leak or a
@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 
 target="${1:?usage: scripts/fuzz.sh TARGET|all SECONDS}"
 seconds="${2:?usage: scripts/fuzz.sh TARGET|all SECONDS}"
-all_targets=(command_parser http_request urdf hand_json mesh)
+all_targets=(command_parser http_request urdf hand_json mesh mesh_geometry)
 if [[ "$target" == all ]]; then targets=("${all_targets[@]}"); else targets=("$target"); fi
 for t in "${targets[@]}"; do
   [[ " ${all_targets[*]} " == *" $t "* ]] || { echo "fuzz: unknown target '$t' (${all_targets[*]}, all)" >&2; exit 2; }

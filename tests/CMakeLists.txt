@@ -62,7 +62,7 @@ add_executable(fuzz_replay_test
   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_replay_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_support.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/command_parser_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/http_request_fuzz.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/urdf_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/hand_json_fuzz.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/mesh_fuzz.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/mesh_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/mesh_geometry_fuzz.cpp)
 target_include_directories(fuzz_replay_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(fuzz_replay_test PRIVATE graspd_server PkgConfig::URDFDOM GTest::gtest_main)
 target_compile_definitions(fuzz_replay_test PRIVATE GRASPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

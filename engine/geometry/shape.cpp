@@ -883,6 +883,10 @@ std::runtime_error mesh_error(const std::string& path, const std::string& what) 
 /// The imported triangles, scaled, and checked: every coordinate finite.
 void scale_triangles(MeshTriangles&& imported, double scale, const std::string& path, LoadedMesh& out) {
   if (imported.triangles.empty()) throw mesh_error(path, "no triangles in the file");
+  const auto vertex_count = static_cast<long long>(imported.vertices.size());
+  for (const Eigen::Vector3i& t : imported.triangles) {
+    if (t.minCoeff() < 0 || t.maxCoeff() >= vertex_count) throw mesh_error(path, "a triangle refers to a missing vertex");
+  }
   out.render_triangles = std::move(imported.triangles);
   out.render_vertices_m.reserve(imported.vertices.size());
   for (std::size_t vi = 0; vi < imported.vertices.size(); ++vi) {
@@ -975,8 +979,13 @@ LoadedMesh load_mesh(const std::string& path, double scale, bool decompose, cons
   } catch (const std::exception& e) {
     throw mesh_error(path, e.what());
   }
+  return mesh_from_triangles(std::move(imported), scale, decompose, path);
+}
+
+LoadedMesh mesh_from_triangles(MeshTriangles triangles, double scale, bool decompose, const std::string& path) {
+  if (!(std::isfinite(scale) && scale > 0.0)) throw mesh_error(path, "the scale must be positive and finite");
   LoadedMesh out;
-  scale_triangles(std::move(imported), scale, path, out);
+  scale_triangles(std::move(triangles), scale, path, out);
   const std::vector<char> used = used_vertices(out);
   const std::vector<int> hull_vertex_source = hull_of_used(used, path, out);
 

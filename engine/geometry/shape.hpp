@@ -124,5 +124,9 @@ struct LoadedMesh {
 /// and the problem (missing file, unreadable, no triangles, non-finite vertex, degenerate).
 LoadedMesh load_mesh(const std::string& path, double scale = 1.0, bool decompose = false,
                      const MeshImportLimits& import_limits = {});
+/// What load_mesh does once assimp has read the file: scales the triangles, checks them, takes
+/// the hull, judges convexity and, with `decompose`, decomposes. `path` only names the mesh in
+/// errors. Every index of `triangles` must refer to one of its vertices.
+LoadedMesh mesh_from_triangles(MeshTriangles triangles, double scale, bool decompose, const std::string& path);
 
 }  // namespace graspd::engine

@@ -1,7 +1,7 @@
 # libFuzzer targets (clang only; scripts/fuzz.sh configures a build with -DGRASPD_FUZZ=ON and the
 # sanitizers). The same sources are replayed over their corpus by fuzz_replay_test in the
 # normal build (tests/CMakeLists.txt).
-set(GRASPD_FUZZ_TARGETS command_parser http_request urdf hand_json mesh)
+set(GRASPD_FUZZ_TARGETS command_parser http_request urdf hand_json mesh mesh_geometry)
 foreach(target ${GRASPD_FUZZ_TARGETS})
   add_executable(fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/${target}_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_support.cpp)
   target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR})

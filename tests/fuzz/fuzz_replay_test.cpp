@@ -14,6 +14,7 @@ int fuzz_http_request(const std::uint8_t* data, std::size_t size);
 int fuzz_urdf(const std::uint8_t* data, std::size_t size);
 int fuzz_hand_json(const std::uint8_t* data, std::size_t size);
 int fuzz_mesh(const std::uint8_t* data, std::size_t size);
+int fuzz_mesh_geometry(const std::uint8_t* data, std::size_t size);
 
 namespace {
 
@@ -40,5 +41,6 @@ TEST(FuzzReplay, HttpRequest) { EXPECT_GT(replay("http_request", fuzz_http_reque
 TEST(FuzzReplay, Urdf) { EXPECT_GT(replay("urdf", fuzz_urdf), 2u); }
 TEST(FuzzReplay, HandJson) { EXPECT_GT(replay("hand_json", fuzz_hand_json), 2u); }
 TEST(FuzzReplay, Mesh) { EXPECT_GT(replay("mesh", fuzz_mesh), 2u); }
+TEST(FuzzReplay, MeshGeometry) { EXPECT_GT(replay("mesh_geometry", fuzz_mesh_geometry), 2u); }
 
 }  // namespace
