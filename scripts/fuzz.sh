@@ -34,6 +34,8 @@ if [[ ! -f "$BUILD/CMakeCache.txt" ]]; then
   CC=clang CXX=clang++ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRASPD_FUZZ=ON \
     -DGRASPD_BUILD_TESTS=OFF -DGRASPD_BUILD_BENCH=OFF "${launcher[@]}" \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+else
+  cmake "$BUILD" >/dev/null  # a target added since the last configure (make knows no rule for it otherwise)
 fi
 nice cmake --build "$BUILD" -j2 --target "${targets[@]/#/fuzz_}"
 

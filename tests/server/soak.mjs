@@ -133,7 +133,13 @@ async function main() {
     if (!stopping) failures.push(`graspd serve exited during the soak: code ${code}, signal ${signal}`);
   });
   let exportIndex = 0;
-  const exportTimer = setInterval(async () => {
+  const exportsInFlight = new Set();
+  const exportTimer = setInterval(() => {
+    const done = exportOnce();
+    exportsInFlight.add(done);
+    done.finally(() => exportsInFlight.delete(done));
+  }, 4000);
+  async function exportOnce() {
     const id = ids[exportIndex % ids.length];
     const format = exportIndex % 2 ? 'json' : 'csv';
     exportIndex += 1;
@@ -147,7 +153,7 @@ async function main() {
     } catch (e) {
       failures.push(`export ${format} ${id}: ${e.message} ${e.cause?.code ?? e.cause?.message ?? ''}`);
     }
-  }, 4000);
+  }
   const reconnectTimer = setInterval(() => {
     for (const c of reconnecting) c.reconnect().catch((e) => { if (!stopping) failures.push(`reconnect ${c.index}: ${e.message}`); });
   }, 15000);
@@ -180,6 +186,9 @@ async function main() {
   }
   clearInterval(exportTimer);
   clearInterval(reconnectTimer);
+  // An export still in flight is finished and judged before the server is stopped (stopping it
+  // under a running export cut that export's socket: the soak reported UND_ERR_SOCKET).
+  await Promise.allSettled([...exportsInFlight]);
   stopping = true;  // what fails from here on is the soak's own shutdown
   for (const c of clients) { c.expectedClose = true; c.ws.close(); }
 
