@@ -29,11 +29,14 @@ ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=e
 # Hardening (docs/hardening.md): ctest replays every fuzz corpus and regression (fuzz_replay_test),
 # and a 2-minute soak (8 physical sessions, 20 clients, exports, reconnects) fails on memory growth
 # above 5% after its warm-up, a lost client or a failed export (GRASPD_SOAK_SECONDS=N for another
-# length, 0 to skip). Fuzzing itself needs a clang ASan build of its own, about as long as the normal
-# build: GRASPD_FUZZ_SECONDS=N adds N s of every target here, or run scripts/fuzz.sh.
-if [[ -n "${GRASPD_FUZZ_SECONDS:-}" && "${GRASPD_FUZZ_SECONDS}" != "0" ]]; then
-  echo "test: fuzz targets, $GRASPD_FUZZ_SECONDS s each"
-  bash scripts/fuzz.sh all "$GRASPD_FUZZ_SECONDS"
+# length, 0 to skip). Then every libFuzzer target runs briefly on its corpus (10 s each,
+# GRASPD_FUZZ_SECONDS=N for another length, 0 to skip) in a clang ASan + UBSan build of its own
+# (build-fuzz; about as long as the normal build the first time, installing clang when missing);
+# scripts/fuzz.sh runs them longer.
+fuzz_seconds="${GRASPD_FUZZ_SECONDS:-10}"
+if [[ "$fuzz_seconds" != "0" ]]; then
+  echo "test: fuzz targets, $fuzz_seconds s each (scripts/fuzz.sh)"
+  bash scripts/fuzz.sh all "$fuzz_seconds"
 fi
 soak_seconds="${GRASPD_SOAK_SECONDS:-120}"
 if [[ "$soak_seconds" != "0" ]]; then

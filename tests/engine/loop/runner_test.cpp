@@ -152,7 +152,12 @@ TEST(LoopPool, MovesATaskOffALateWorker) {
   LoopPool pool(options(2, true));
   SpinTask a(400), b(400), c(400);
   for (SpinTask* t : {&a, &b, &c}) ASSERT_EQ(pool.attach(*t, 400e-6, 0), 0);
-  std::this_thread::sleep_for(1200ms);
+  // The pool moves a task only when worker 0's measured CPU share exceeds what the move would put
+  // on worker 1; on a host with more runnable threads than cores the worker gets less than the
+  // 1.2 ms a period it asks for, and the move waits for a window in which it does (a container
+  // test at load 6 saw none within 1.2 s).
+  for (int i = 0; i < 100 && pool.migrations() == 0; ++i) std::this_thread::sleep_for(100ms);
+  std::this_thread::sleep_for(300ms);
   const auto f = pool.figures();
   EXPECT_GE(pool.migrations(), 1);
   EXPECT_GE(f[1].tasks, 1u) << "worker 1 took a task";
