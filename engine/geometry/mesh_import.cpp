@@ -170,7 +170,14 @@ MeshTriangles import_mesh(const std::string& path, const MeshImportLimits& limit
   pipe.close_write();
   std::string reply;
   int read_errno = 0;
-  const ReadEnd end = read_reply(pipe.read_fd, deadline, limits.max_reply_bytes, reply, read_errno);
+  ReadEnd end = ReadEnd::error;
+  try {
+    end = read_reply(pipe.read_fd, deadline, limits.max_reply_bytes, reply, read_errno);
+  } catch (...) {  // out of memory for the reply: the child is stopped and reaped, not left behind
+    bool killed = false;
+    wait_importer(pid, Clock::now(), killed);
+    throw;
+  }
   bool killed = false;
   const int status = wait_importer(pid, end == ReadEnd::end_of_file ? deadline : Clock::now(), killed);
   if (end == ReadEnd::timeout || (killed && end == ReadEnd::end_of_file))
