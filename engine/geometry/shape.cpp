@@ -18,11 +18,6 @@
 #include <string>
 #include <utility>
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpedantic"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic pop
-
 // qhull last (qhull_run.hpp includes it): it defines macros such as True/False.
 #include "engine/geometry/qhull_run.hpp"
 

@@ -3,9 +3,13 @@
 #include <cstring>
 #include <stdexcept>
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpedantic"
+#pragma GCC diagnostic ignored "-Wunused-parameter"
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#pragma GCC diagnostic pop
 
 namespace graspd::engine {
 namespace {
