@@ -437,17 +437,18 @@ void SessionRunner::tick() {
       step = true;
     }
   }
+  bool row_is_current = false;  // commands come before the step, so a step's row is the state
   if (step) {
     const auto t0 = Clock::now();
-    step_session(*model_, d);
+    row_is_current = step_session(*model_, d);
     step_ns_.fetch_add(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count(),
                        std::memory_order_relaxed);
     step_count_.fetch_add(1, std::memory_order_relaxed);
   }
-  publish_outputs();
+  publish_outputs(row_is_current);
 }
 
-void SessionRunner::publish_outputs() {
+void SessionRunner::publish_outputs(bool row_is_current) {
   SessionData& d = *data_;
   // New recording rows (normally one per step).
   const Recording& rec = d.recording;
@@ -461,7 +462,7 @@ void SessionRunner::publish_outputs() {
   d.events.clear();
 
   Snapshot& s = snapshots_.back();
-  fill_snapshot(*model_, d, s);
+  fill_snapshot(*model_, d, s, row_is_current && rec.size() > 0 ? rec.row(rec.size() - 1) : std::span<const double>{});
   s.wall_ns = now_ns();
   // Quantiles scan the histogram: refresh them every kTimingRefreshPeriods periods only.
   const std::int64_t ticks = account.ticks.load(std::memory_order_relaxed);

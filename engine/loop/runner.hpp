@@ -194,7 +194,7 @@ class SessionRunner final : public PacedTask {
   void tick() override;  // one loop period
 
  private:
-  void publish_outputs();
+  void publish_outputs(bool row_is_current);
 
   std::shared_ptr<const Model> model_;
   std::unique_ptr<SessionData> data_;

@@ -274,7 +274,7 @@ void reset_session(const Model& model, SessionData& d) {
   apply_setup(model, d);
 }
 
-void step_session(const Model& model, SessionData& d) {
+bool step_session(const Model& model, SessionData& d) {
   timed(d, kStageScript, [&] { run_script(model, d); });
   timed(d, kStageSense, [&] { sense(model, d); });
   timed(d, kStageEstimate, [&] {
@@ -287,6 +287,7 @@ void step_session(const Model& model, SessionData& d) {
   timed(d, kStageStep, [&] { fault = actuate(model, d); });
   timed(d, kStagePublish, [&] { record(model, d); });
   if (fault) recover_from_fault(model, d);
+  return !fault;
 }
 
 void recover_from_fault(const Model& model, SessionData& d) {

@@ -201,8 +201,9 @@ void publish_safety_notices(SessionData& data);
 void reset_session(const Model& model, SessionData& data);
 
 /// One tick of the fixed pipeline: script, sense, estimate, plan, command, step, publish.
-/// Never throws on numerical trouble: a fault is logged and the session reset.
-void step_session(const Model& model, SessionData& data);
+/// Never throws on numerical trouble: a fault is logged and the session reset. True when the
+/// recording's newest row is the session's state after the tick (false after a fault's reset).
+bool step_session(const Model& model, SessionData& data);
 
 /// A live parameter change (SetParams): the parts that keep their own copy take it at once
 /// (the ODE world's gravity, friction, contact and solver settings).

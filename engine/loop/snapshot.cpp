@@ -25,7 +25,7 @@ Snapshot make_snapshot(const Model& model) {
   return s;
 }
 
-void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
+void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s, std::span<const double> recorded_row) {
   if (s.params_version != d.params_version) {
     s.params_version = d.params_version;
     s.params = d.params;
@@ -36,7 +36,8 @@ void fill_snapshot(const Model& model, const SessionData& d, Snapshot& s) {
   s.tick = d.tick;
   s.paused = d.control.paused;
   s.time_scale = d.control.time_scale;
-  write_recording_row(model, d, s.columns);
+  if (recorded_row.size() == s.columns.size()) std::copy(recorded_row.begin(), recorded_row.end(), s.columns.begin());
+  else write_recording_row(model, d, s.columns);
   const auto pads = std::min<std::size_t>(s.pad_touching.size(), static_cast<std::size_t>(model.pad_count()));
   s.pads_provided = d.tactile.size() >= pads && pads > 0;
   for (std::size_t k = 0; k < pads; ++k) {

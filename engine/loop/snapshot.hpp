@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "engine/loop/session.hpp"
@@ -72,7 +73,9 @@ struct Snapshot {
 Snapshot make_snapshot(const Model& model);
 
 /// Copies the session's state into `out` (sized by make_snapshot for the same model). No allocation.
-void fill_snapshot(const Model& model, const SessionData& data, Snapshot& out);
+/// `recorded_row`, when not empty, is the recording's row of the session's current state (the
+/// record stage's, this tick): it is copied instead of written again.
+void fill_snapshot(const Model& model, const SessionData& data, Snapshot& out, std::span<const double> recorded_row = {});
 
 PoseValues pose_values(const Pose& pose);
 

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 
+#include "engine/loop/snapshot.hpp"
 #include "engine/scenario/scenario.hpp"
 #include "support/test_support.hpp"
 
@@ -43,6 +45,25 @@ TEST(RecordingSchema, ARowReadsTheSessionAfterItsTick) {
   EXPECT_EQ(col(first_pad.c_str()), d->planner.contacts.distance_m[0]);
   const std::string first_joint = "q_" + model->robot.joints[model->robot.dof_joints[model->hand.finger_dofs[0]]].name;
   EXPECT_EQ(col(first_joint.c_str()), d->hand_reported.theta_rad[0]) << "the joint the planner evaluated";
+}
+
+// The runner fills the telemetry snapshot from the row the record stage wrote this tick instead of
+// writing it a second time: the two are the same numbers, bit for bit.
+TEST(RecordingSchema, ASnapshotFilledFromTheTicksRowEqualsOneThatWritesIt) {
+  auto model = load_model(test::default_config());
+  auto d = make_session(*model, make_setup(*model, "lift", model->defaults, model->object_index("sphere"), 1, 0.3, true));
+  Snapshot written = make_snapshot(*model), copied = make_snapshot(*model);
+  for (int i = 0; i < 300; ++i) {
+    ASSERT_TRUE(step_session(*model, *d)) << "no fault, so the newest row is the state";
+    const Recording& rec = d->recording;
+    fill_snapshot(*model, *d, written);
+    fill_snapshot(*model, *d, copied, rec.row(rec.size() - 1));
+    ASSERT_EQ(written.columns.size(), copied.columns.size());
+    for (std::size_t c = 0; c < written.columns.size(); ++c) {
+      const bool both_nan = std::isnan(written.columns[c]) && std::isnan(copied.columns[c]);
+      ASSERT_TRUE(both_nan || written.columns[c] == copied.columns[c]) << rec.columns()[c] << " at tick " << i;
+    }
+  }
 }
 
 }  // namespace
