@@ -23,7 +23,9 @@ echo "test: lint api/openapi.yaml and api/asyncapi.yaml (redocly)"
 npm run lint --prefix tests/api
 
 echo "test: C++ tests (ctest)"
-# --no-tests=error: a run that finds no test at all is a failure, not a pass.
+# --no-tests=error: a run that finds no test at all is a failure, not a pass. As root, setup.sh has
+# installed slurm-wlm and munge, so the Slurm test must run, not skip.
+if [[ $(id -u) == 0 ]]; then export GRASPD_REQUIRE_SLURM=1; fi
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600 --no-tests=error
 
 # Hardening (docs/hardening.md): ctest replays every fuzz corpus and regression (fuzz_replay_test),

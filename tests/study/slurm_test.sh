@@ -10,9 +10,12 @@ here=$(cd "$(dirname "$0")" && pwd)
 study=$here/data/hold_small.yaml
 fail() { echo "FAIL: $*" >&2; [[ -n ${T:-} ]] && tail -n 20 "$T"/log/*.log >&2 || true; exit 1; }
 
-if [[ $(id -u) != 0 ]]; then echo "skip: the Slurm test needs root"; exit 77; fi
+# GRASPD_REQUIRE_SLURM=1 (scripts/test.sh as root, where setup.sh installed Slurm): a missing
+# tool fails the test instead of skipping it, so CI cannot pass without the real Slurm run.
+skip() { if [[ ${GRASPD_REQUIRE_SLURM:-0} == 1 ]]; then fail "$* (GRASPD_REQUIRE_SLURM=1)"; fi; echo "skip: $*"; exit 77; }
+if [[ $(id -u) != 0 ]]; then skip "the Slurm test needs root"; fi
 for tool in munged mungekey slurmctld slurmd sbatch squeue scontrol; do
-  command -v "$tool" > /dev/null || { echo "skip: $tool not found (scripts/setup.sh installs slurm-wlm and munge)"; exit 77; }
+  command -v "$tool" > /dev/null || skip "$tool not found (scripts/setup.sh installs slurm-wlm and munge)"
 done
 
 T=$(mktemp -d /tmp/graspd-slurm.XXXXXX)
