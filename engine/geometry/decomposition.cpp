@@ -3,6 +3,8 @@
 // so that every part carries planes and triangle spheres like any ConvexHull).
 #include "engine/geometry/decomposition.hpp"
 
+#include "engine/geometry/decomposition_cache.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -22,14 +24,10 @@ namespace {
 /// connection distances are in these units.
 constexpr double kHacdScale = 1000.0;
 
-}  // namespace
-
-std::vector<ConvexHull> convex_decomposition(const std::vector<Vec3>& vertices_m,
+/// HACD's clusters of the mesh: the points of each cluster's hull (at least 4 each).
+std::vector<std::vector<Vec3>> hacd_clusters(const std::vector<Vec3>& vertices_m,
                                              const std::vector<Eigen::Vector3i>& triangles,
                                              const DecompositionOptions& options) {
-  if (vertices_m.size() < 4 || triangles.size() < 4) {
-    throw std::runtime_error("convex decomposition: the mesh needs at least 4 vertices and 4 triangles");
-  }
   std::vector<HACD::Vec3<HACD::Real>> points;
   points.reserve(vertices_m.size());
   for (const Vec3& v : vertices_m) points.emplace_back(v.x(), v.y(), v.z());
@@ -54,16 +52,39 @@ std::vector<ConvexHull> convex_decomposition(const std::vector<Vec3>& vertices_m
   hacd.SetAddFacesPoints(true);
   if (!hacd.Compute()) throw std::runtime_error("convex decomposition: HACD failed on the mesh");
 
-  std::vector<ConvexHull> parts;
+  std::vector<std::vector<Vec3>> clusters;
   std::vector<HACD::Vec3<HACD::Real>> part_points;
   std::vector<HACD::Vec3<long>> part_faces;
   for (size_t c = 0; c < hacd.GetNClusters(); ++c) {
     part_points.resize(hacd.GetNPointsCH(c));
     part_faces.resize(hacd.GetNTrianglesCH(c));
     if (part_points.size() < 4 || !hacd.GetCH(c, part_points.data(), part_faces.data())) continue;
-    std::vector<Vec3> cloud;
+    std::vector<Vec3>& cloud = clusters.emplace_back();
     cloud.reserve(part_points.size());
     for (const auto& p : part_points) cloud.emplace_back(p.X(), p.Y(), p.Z());
+  }
+  return clusters;
+}
+
+}  // namespace
+
+std::vector<ConvexHull> convex_decomposition(const std::vector<Vec3>& vertices_m,
+                                             const std::vector<Eigen::Vector3i>& triangles,
+                                             const DecompositionOptions& options) {
+  if (vertices_m.size() < 4 || triangles.size() < 4) {
+    throw std::runtime_error("convex decomposition: the mesh needs at least 4 vertices and 4 triangles");
+  }
+  // HACD's clusters from the disk cache when this mesh was decomposed before (decomposition_cache.hpp).
+  const std::optional<std::filesystem::path> cache = decomposition_cache_dir();
+  const std::uint64_t key = decomposition_key(vertices_m, triangles, options);
+  std::optional<std::vector<std::vector<Vec3>>> clusters;
+  if (cache) clusters = read_cached_clusters(*cache, key, vertices_m.size(), triangles.size());
+  if (!clusters) {
+    clusters = hacd_clusters(vertices_m, triangles, options);
+    if (cache && !clusters->empty()) write_cached_clusters(*cache, key, vertices_m.size(), triangles.size(), *clusters);
+  }
+  std::vector<ConvexHull> parts;
+  for (const std::vector<Vec3>& cloud : *clusters) {
     try {
       parts.push_back(convex_hull(cloud));
     } catch (const std::invalid_argument&) {
