@@ -19,7 +19,9 @@ target_include_directories(graspd_mesh_reader PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(graspd_mesh_reader PUBLIC Eigen3::Eigen PRIVATE PkgConfig::ASSIMP)
 add_executable(graspd-mesh-import geometry/importer/main.cpp)
 target_link_libraries(graspd-mesh-import PRIVATE graspd_mesh_reader)
-graspd_engine_part(geometry DEPS graspd_mesh_reader PRIVATE_LIBS ${QHULL_R} ${HACD_LIB})
+# Atomic file writes (below every part that writes files other processes read).
+graspd_engine_part(io)
+graspd_engine_part(geometry DEPS graspd_mesh_reader graspd_io PRIVATE_LIBS ${QHULL_R} ${HACD_LIB})
 add_dependencies(graspd_geometry graspd-mesh-import)
 target_compile_definitions(graspd_geometry PRIVATE GRASPD_BUILD_MESH_IMPORTER="$<TARGET_FILE:graspd-mesh-import>"
   GRASPD_INSTALL_MESH_IMPORTER="${CMAKE_INSTALL_PREFIX}/lib/graspd/graspd-mesh-import")

@@ -21,6 +21,7 @@
 #include <sstream>
 #include <thread>
 
+#include "engine/io/atomic_file.hpp"
 #include "engine/study/study.hpp"
 
 extern char** environ;
@@ -42,19 +43,6 @@ std::string read_text(const fs::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-/// Writes `text` to `path` atomically (a unique temporary file in the same folder, renamed).
-void write_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed (disk full?)");
-  }
-  fs::rename(tmp, path);
 }
 
 std::string self_exe() {
@@ -181,7 +169,7 @@ st::RunResult finish_run(const Child& c, int status, const RunPaths& p, const st
       if (c.spec.keep_trace) {
         std::ifstream csv(p.csv);
         const std::vector<std::string> cols = {"eps_grasp", "eps_contact", "eps_contact_true", "est_error_m", "in_hand_drift_m", "phase"};
-        write_atomic(p.trace, st::decimate_trace(csv, cols, study.traces.decimate_s));
+        engine::write_file_atomic(p.trace, st::decimate_trace(csv, cols, study.traces.decimate_s));
       }
     } catch (const std::exception& e) {
       r.status = "error";
@@ -217,12 +205,12 @@ std::vector<st::RunResult> read_results(const fs::path& runs_dir) {
 void write_tables(const fs::path& dir, const std::vector<st::RunResult>& results) {
   std::ostringstream table;
   st::write_results_csv(results, table);
-  write_atomic(dir / "results.csv", table.str());
+  engine::write_file_atomic(dir / "results.csv", table.str());
   const json summary = st::summarise(results);
-  write_atomic(dir / "summary.json", summary.dump(1) + "\n");
+  engine::write_file_atomic(dir / "summary.json", summary.dump(1) + "\n");
   std::ostringstream csv;
   st::write_summary_csv(summary, csv);
-  write_atomic(dir / "summary.csv", csv.str());
+  engine::write_file_atomic(dir / "summary.csv", csv.str());
 }
 
 /// Copies the study file into the results folder (once; a different study there is an error).
@@ -235,8 +223,8 @@ void keep_study_file(const fs::path& file, const fs::path& dir, const st::Study&
       throw std::runtime_error(dir.string() + " holds the results of another study (its study.json differs): use another --out");
     return;
   }
-  write_atomic(copy, read_text(file));
-  write_atomic(parsed, study.source.dump(2) + "\n");
+  engine::write_file_atomic(copy, read_text(file));
+  engine::write_file_atomic(parsed, study.source.dump(2) + "\n");
 }
 
 struct Loop {
@@ -263,7 +251,7 @@ void reap(Loop& L, Progress& progress) {
       continue;
     }
     const st::RunResult r = finish_run(it->second, status, p, L.study);
-    write_atomic(p.result, st::result_to_json(r).dump(1) + "\n");
+    engine::write_file_atomic(p.result, st::result_to_json(r).dump(1) + "\n");
     remove_scratch(p, r.status != "ok");
     L.done += 1;
     L.failures += r.status == "ok" ? 0 : 1;
@@ -372,7 +360,7 @@ int study_collect(const std::vector<std::string>& dirs, const std::string& out_d
         fs::copy_file(e.path(), out / "runs" / e.path().filename());
   }
   if (fs::weakly_canonical(out) != fs::weakly_canonical(dirs.front()) || dirs.size() > 1)
-    for (const st::RunResult& r : merged) write_atomic(out / "runs" / (r.spec.id + ".json"), st::result_to_json(r).dump(1) + "\n");
+    for (const st::RunResult& r : merged) engine::write_file_atomic(out / "runs" / (r.spec.id + ".json"), st::result_to_json(r).dump(1) + "\n");
   write_tables(out, merged);
   std::size_t failed = 0;
   for (const auto& r : merged) failed += r.status == "ok" ? 0 : 1;

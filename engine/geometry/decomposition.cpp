@@ -3,11 +3,11 @@
 // so that every part carries planes and triangle spheres like any ConvexHull).
 #include "engine/geometry/decomposition.hpp"
 
-#include "engine/geometry/decomposition_cache.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include "engine/geometry/decomposition_cache.hpp"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpedantic"

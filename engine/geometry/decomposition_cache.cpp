@@ -1,14 +1,13 @@
 #include "engine/geometry/decomposition_cache.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <random>
 #include <string>
 #include <system_error>
+
+#include "engine/io/atomic_file.hpp"
 
 namespace graspd::engine {
 namespace {
@@ -39,7 +38,7 @@ fs::path file_of(const fs::path& dir, std::uint64_t key) {
 template <class T> bool read_value(std::ifstream& in, T& v) {
   return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
 }
-template <class T> void write_value(std::ofstream& out, const T& v) { out.write(reinterpret_cast<const char*>(&v), sizeof v); }
+template <class T> void append_value(std::string& out, const T& v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); }
 
 /// Removes the oldest files while the folder holds kMaxCacheFiles or more.
 void keep_bounded(const fs::path& dir) {
@@ -111,30 +110,21 @@ void write_cached_clusters(const fs::path& dir, std::uint64_t key, std::size_t v
   fs::create_directories(dir, ec);
   if (ec) return;
   keep_bounded(dir);
-  const fs::path target = file_of(dir, key);
-  std::random_device seed;
-  const fs::path temporary =
-      target.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(seed());
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) return;
-    out.write(kMagic, sizeof kMagic);
-    write_value(out, kFormatVersion);
-    write_value(out, key);
-    write_value(out, static_cast<std::uint64_t>(vertex_count));
-    write_value(out, static_cast<std::uint64_t>(triangle_count));
-    write_value(out, static_cast<std::uint64_t>(clusters.size()));
-    for (const auto& cluster : clusters) {
-      write_value(out, static_cast<std::uint64_t>(cluster.size()));
-      for (const Vec3& p : cluster) out.write(reinterpret_cast<const char*>(p.data()), 3 * sizeof(double));
-    }
-    if (!out.flush()) {
-      fs::remove(temporary, ec);
-      return;
-    }
+  std::string bytes(kMagic, sizeof kMagic);
+  append_value(bytes, kFormatVersion);
+  append_value(bytes, key);
+  append_value(bytes, static_cast<std::uint64_t>(vertex_count));
+  append_value(bytes, static_cast<std::uint64_t>(triangle_count));
+  append_value(bytes, static_cast<std::uint64_t>(clusters.size()));
+  for (const auto& cluster : clusters) {
+    append_value(bytes, static_cast<std::uint64_t>(cluster.size()));
+    for (const Vec3& p : cluster) bytes.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(double));
   }
-  fs::rename(temporary, target, ec);
-  if (ec) fs::remove(temporary, ec);
+  try {
+    write_file_atomic(file_of(dir, key), bytes);
+  } catch (const std::runtime_error&) {
+    // Best effort: a folder that cannot be written is no cache, and the mesh is decomposed each time.
+  }
 }
 
 }  // namespace graspd::engine

@@ -1,17 +1,9 @@
 // The mesh loader (assimp, then the hull): the first byte picks the file's extension (OBJ, STL,
 // PLY, glTF, GLB, OFF), the rest is the file. An object or a std::exception, never a crash.
 #include <cmath>
-#include <cstdlib>
 
 #include "engine/model/loader.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
-
-namespace {
-
-// Random meshes must not fill the decomposition cache (engine/geometry/decomposition_cache.hpp).
-[[maybe_unused]] const int kNoDecompositionCache = setenv("GRASPD_CACHE_DIR", "off", 1);
-
-}  // namespace
 
 GRASPD_FUZZ_TARGET(mesh) {
   if (size < 1) return 0;

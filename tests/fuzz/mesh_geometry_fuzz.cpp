@@ -4,7 +4,6 @@
 // Byte 0 picks the number of vertices (4-63), byte 1 whether to decompose; then 3 bytes per
 // vertex on a coarse grid (so that duplicates, collinear and coplanar points are common), then 3
 // bytes per triangle (indices modulo the vertex count). A mesh or a std::exception, never a crash.
-#include <cstdlib>
 #include <cmath>
 #include <string_view>
 
@@ -12,10 +11,6 @@
 #include "tests/fuzz/fuzz_target.hpp"
 
 namespace {
-
-// Random meshes must not fill the decomposition cache (engine/geometry/decomposition_cache.hpp).
-[[maybe_unused]] const int kNoDecompositionCache = setenv("GRASPD_CACHE_DIR", "off", 1);
-
 
 constexpr std::size_t kMaxTriangles = 256;  // the decomposition of a large soup takes seconds
 
