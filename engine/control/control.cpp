@@ -1,5 +1,6 @@
 #include "engine/control/control.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -94,7 +95,10 @@ void servo_torques(const Model& model, const Params& params, const Eigen::Vector
   }
 }
 
-void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia) {
+namespace {
+
+/// M^-1 of the joint-space inertia matrix M at the posture `q` (every robot dof).
+Eigen::MatrixXd inverse_mass_matrix(const Model& model, const Eigen::VectorXd& q) {
   const RobotModel& robot = model.robot;
   const int n = robot.dof_count();
   KinematicsData kin;
@@ -125,12 +129,47 @@ void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::Vec
   }
   // A dof that moves no mass keeps a tiny inertia (its gains go to zero, not to NaN).
   mass_matrix.diagonal().array() += 1e-12;
-  const Eigen::MatrixXd inverse = mass_matrix.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
-  inertia.resize(n);
-  for (int j = 0; j < n; ++j) inertia[j] = 1.0 / inverse(j, j);
+  return mass_matrix.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
 }
 
-JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia) {
+/// The largest eigenvalue of the group's block of M^-1 normalised to a unit diagonal
+/// (D^-1/2 B D^-1/2): 1 for joints that move independently, up to the group's size when they
+/// move one mode together.
+double group_coupling(const Eigen::MatrixXd& inverse, const std::vector<int>& dofs) {
+  const auto n = static_cast<Eigen::Index>(dofs.size());
+  if (n < 2) return 1.0;
+  Eigen::MatrixXd c(n, n);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b)
+      c(a, b) = inverse(dofs[static_cast<size_t>(a)], dofs[static_cast<size_t>(b)]) /
+                std::sqrt(inverse(dofs[static_cast<size_t>(a)], dofs[static_cast<size_t>(a)]) *
+                          inverse(dofs[static_cast<size_t>(b)], dofs[static_cast<size_t>(b)]));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
+  return std::max(1.0, eig.eigenvalues().maxCoeff());
+}
+
+}  // namespace
+
+void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia) {
+  const Eigen::MatrixXd inverse = inverse_mass_matrix(model, q);
+  inertia.resize(inverse.rows());
+  for (Eigen::Index j = 0; j < inverse.rows(); ++j) inertia[j] = 1.0 / inverse(j, j);
+}
+
+void servo_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia) {
+  const Eigen::MatrixXd inverse = inverse_mass_matrix(model, q);
+  inertia.resize(inverse.rows());
+  for (Eigen::Index j = 0; j < inverse.rows(); ++j) inertia[j] = 1.0 / inverse(j, j);
+  auto bound_group = [&](const std::vector<int>& dofs) {
+    const double coupling = group_coupling(inverse, dofs);
+    for (int d : dofs) inertia[d] /= coupling;
+  };
+  bound_group(model.hand.arm_dofs);
+  for (const FingerModel& f : model.hand.fingers) bound_group(f.dofs);
+}
+
+JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia,
+                       double damping_inertia) {
   const JointModel& joint = model.robot.joints[static_cast<size_t>(model.robot.dof_joints[static_cast<size_t>(dof)])];
   const bool finger = model.hand.finger_index_of_dof(dof) >= 0;
   const double effort = joint.effort_limit > 0 ? joint.effort_limit : 1.0;
@@ -140,19 +179,21 @@ JointGains servo_gains(const Model& model, const Params& params, int dof, double
   if (!(reflected_inertia > 0.0) || !(params.dt_s > 0.0)) return g;
   const double omega_max = kServoOmegaDtMax / params.dt_s;
   g.kp = std::min(g.kp, omega_max * omega_max * reflected_inertia);
-  g.kd = std::min(g.kd, kServoDampingDtMax * reflected_inertia / params.dt_s);
+  const double damped = damping_inertia >= 0.0 ? damping_inertia : reflected_inertia;
+  g.kd = std::min(g.kd, kServoDampingDtMax * damped / params.dt_s);
   return g;
 }
 
 void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& reflected_inertia,
-                   const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
+                   const Eigen::VectorXd& damping_inertia, const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
                    const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
                    const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque) {
   const RobotModel& robot = model.robot;
   for (int dof = 0; dof < robot.dof_count(); ++dof) {
     const JointModel& joint = robot.joints[static_cast<size_t>(robot.dof_joints[static_cast<size_t>(dof)])];
     const double inertia = dof < reflected_inertia.size() ? reflected_inertia[dof] : 0.0;
-    const JointGains g = servo_gains(model, params, dof, inertia);
+    const double damped = dof < damping_inertia.size() ? damping_inertia[dof] : inertia;
+    const JointGains g = servo_gains(model, params, dof, inertia, damped);
     const double t = g.kp * (target_rad[dof] - position_rad[dof]) +
                      g.kd * (target_velocity_rad_s[dof] - velocity_rad_s[dof]) + feed_forward[dof];
     const double limit = joint.effort_limit > 0 ? joint.effort_limit : 1e9;

@@ -54,18 +54,30 @@ inline constexpr double kServoDampingDtMax = 1.0;
 /// Allocates; call it once (e.g. at the home posture) and keep the result.
 void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia);
 
+/// The inertia each dof's servo gains are bounded on: its reflected inertia divided by the
+/// coupling of its group (the arm; each finger), the largest eigenvalue of the group's block of
+/// M^-1 normalised to a unit diagonal (1: joints that move alone; up to the joint count when they
+/// move one mode). Every joint of a finger damped at its own bound drives the finger's coupled
+/// mode that many times past it: a light three-phalanx finger's explicit damping then oscillates
+/// at its effort limits (five_light: coupling 2.3, 1.28 rad). So divided (stiffness and damping:
+/// the damping's alone left 0.67 rad), the group stays stable.
+/// Allocates; call it once.
+void servo_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia);
+
 /// The servo gains of one dof: the nominal kp, kd (effort limit times the per-effort params),
 /// reduced where the step would not be stable on `reflected_inertia` (see kServoOmegaDtMax).
 struct JointGains {
   double kp = 0.0;  ///< N m/rad (N/m)
   double kd = 0.0;  ///< N m s/rad (N s/m)
 };
-JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia);
+/// `damping_inertia` (servo_inertias) bounds kd when given (>= 0), else `reflected_inertia` does.
+JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia,
+                       double damping_inertia = -1.0);
 
 /// servo_torques with the gains bounded on each dof's reflected inertia (`reflected_inertia`,
 /// from reflected_inertias): stable at params.dt_s for any link masses. Allocation free.
 void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& reflected_inertia,
-                   const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
+                   const Eigen::VectorXd& damping_inertia, const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
                    const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
                    const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
 
