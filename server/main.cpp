@@ -165,6 +165,9 @@ int print_run_result(const RunOptions& o, const nlohmann::json& summary, double 
   for (const auto& r : conv["recoveries"])
     std::cout << ", " << r["event"].get<std::string>() << " recovery " << graspd::server::seconds_text(r["recovery_s"], dt_s);
   std::cout << '\n';
+  const auto feasibility = summary.find("feasibility");
+  if (feasibility != summary.end() && (*feasibility)["refused"].get<bool>())
+    std::cout << "refused: " << (*feasibility)["reason"].get<std::string>() << '\n';
   std::cout.flush();
   if (!std::cout) {
     spdlog::error("graspd run: cannot write to the standard output");

@@ -84,6 +84,7 @@ void allocate_physics(const Model& model, SessionData& d) {
   p.theta_before.setZero(model.finger_dof_count());
   p.gravity_ff.setZero(model.robot.dof_count());
   p.q_servo.setZero(model.robot.dof_count());
+  p.q_servo_previous.setZero(model.robot.dof_count());
   d.tactile.assign(static_cast<size_t>(model.pad_count()), TactileReading{});
   d.joint_position_measured_rad.setZero(model.robot.dof_count());
   d.joint_torque_Nm.setZero(model.robot.dof_count());
@@ -107,6 +108,7 @@ void reset_physics(const Model& model, SessionData& d) {
   p.q_target = robot_start_posture(model, s);
   p.q_target_previous = p.q_target;
   p.q_servo = p.q_target;
+  p.q_servo_previous = p.q_target;
   p.qd_target.setZero(model.robot.dof_count());
   start_driver(model, d);
   p.world->set_params(d.params);
@@ -131,6 +133,17 @@ void reset_physics(const Model& model, SessionData& d) {
 
 /// Starts the session from its setup at session time `start_s` (0, or the time of a fault's
 /// reset: the approach's clock and the driver's stamps start there, not at 0).
+/// A physical session's feasibility: an object the hand cannot grasp is refused (an event with
+/// the figures; the reason in SessionData::feasibility and the summary) and not attempted.
+void judge_feasibility(const Model& model, SessionData& d) {
+  d.feasibility = grasp_feasibility(model, d.params, d.setup.object, d.setup.world_T_object);
+  d.grasp_refused = !d.feasibility.feasible && d.params.feasibility_refuse > 0.5;
+  if (!d.grasp_refused) return;
+  const GraspFeasibility& f = d.feasibility;
+  log_event(d, EventType::GraspRefused, Vec3(f.object_width_m, f.hand.span_max_m, f.hand.span_min_m),
+            Vec3(f.object_height_m, f.weight_N, f.hold_capacity_N));
+}
+
 void apply_setup(const Model& model, SessionData& d, double start_s = 0.0) {
   const SessionSetup& s = d.setup;
   d.params = s.params;
@@ -153,8 +166,9 @@ void apply_setup(const Model& model, SessionData& d, double start_s = 0.0) {
   if (s.physics) {
     if (!d.physics) allocate_physics(model, d);
     reset_physics(model, d);
+    judge_feasibility(model, d);
   }
-  if (s.virtual_approach) {
+  if (s.virtual_approach && !d.grasp_refused) {
     start_virtual_approach(model, d.params, d.hand.world_T_palm, d.world_T_object_belief, start_s, d.virtual_object);
     log_event(d, EventType::ApproachStarted, d.virtual_object.start_offset_m);
   }
@@ -191,6 +205,7 @@ const char* event_name(EventType type) {
     case EventType::WatchdogTrip: return "watchdog_trip";
     case EventType::EStop: return "estop";
     case EventType::ObjectLost: return "object_lost";
+    case EventType::GraspRefused: return "grasp_refused";
   }
   return "unknown";
 }
@@ -292,7 +307,7 @@ bool step_session(const Model& model, SessionData& d) {
 
 void recover_from_fault(const Model& model, SessionData& d) {
   // Never a crash: report, then start the session again from its setup (time goes on).
-  log_event(d, EventType::NumericalFault);
+  log_event(d, EventType::NumericalFault, Vec3(static_cast<double>(d.fault_cause), 0, 0));
   const double t = d.t_s;
   const std::int64_t tick = d.tick;
   const std::size_t next_action = d.next_action;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/controller/grasp_controller.hpp"
+#include "engine/grasp/feasibility.hpp"
 #include "engine/grasp/planner.hpp"
 #include "engine/grasp/virtual_object.hpp"
 #include "engine/loop/recording.hpp"
@@ -22,7 +23,8 @@ enum class EventType {
   ApproachMerged,   ///< the virtual object has merged into the real one
   ObjectJump,       ///< the real object moved by values[0..2] (m)
   BeliefShift,      ///< a new estimate shifted the believed pose by values[0..2] (m)
-  NumericalFault,   ///< a non-finite or exploding value; the session was reset
+  NumericalFault,   ///< a non-finite or exploding value; the session was reset; values[0]: what went
+                    ///< non-finite (bits: 1 the world, 2 the hand's command, 4 eps_grasp, 8 eps_contact, 16 the object)
   Reset,
   DragStarted,      ///< values: target (m)
   DragEnded,        ///< values: last applied force (N)
@@ -41,6 +43,8 @@ enum class EventType {
   WatchdogTrip,     ///< values: SafetyFault code, bad cycles in a row, age of the latest state (s)
   EStop,            ///< the emergency stop; the robot holds, the safety layer is in FAULT
   ObjectLost,       ///< the object is off the table and out of the hand; values[0]: ObjectLoss code
+  GraspRefused,     ///< the hand cannot grasp this object (SessionData::feasibility says why); values: object width,
+                    ///< hand span max, span min, object height (m), weight, hold capacity (N)
 };
 const char* event_name(EventType type);
 
@@ -155,6 +159,9 @@ struct SessionData {
   Pose palm_T_object_lifted;                     ///< the grasp right after the lift
   bool touched_table_after_lift = false;
   bool object_lost = false;                      ///< latched: object_lost() said so once (an ObjectLost event)
+  int fault_cause = 0;                           ///< the last numerical fault's bits (see EventType::NumericalFault)
+  GraspFeasibility feasibility;                  ///< of the setup's object and hand (physical sessions)
+  bool grasp_refused = false;                    ///< infeasible and grip.refuse_infeasible: the hand stays at home
   double in_hand_drift_m = 0.0;                  ///< carrying: how far the object moved in the hand since the lift (truth)
   bool object_on_table = false;
   std::int64_t vision_frames = 0;    ///< camera frames fused into the estimate

@@ -70,8 +70,9 @@ bool actuate(const Model& model, SessionData& d) {
   } else if (!phys) {
     step_object_without_physics(object, p, d);
   }
-  fault = fault || !all_finite(d.hand) || !std::isfinite(d.planner.evaluation.grasp) ||
-          !std::isfinite(d.planner.evaluation.contact) || !d.world_T_object_true.all_finite();
+  d.fault_cause = (fault ? 1 : 0) | (all_finite(d.hand) ? 0 : 2) | (std::isfinite(d.planner.evaluation.grasp) ? 0 : 4) |
+                  (std::isfinite(d.planner.evaluation.contact) ? 0 : 8) | (d.world_T_object_true.all_finite() ? 0 : 16);
+  fault = d.fault_cause != 0;
   d.t_s += p.dt_s;
   ++d.tick;
   return fault;

@@ -4,6 +4,10 @@
 // driver's write. Both: the contacts against the true object pose, for telemetry.
 #include "engine/loop/stages.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <span>
+
 namespace graspd::engine {
 namespace {
 
@@ -25,6 +29,53 @@ void command_driver(const Model& model, SessionData& d, PhysicsData& phys) {
   publish_safety_notices(d);
 }
 
+/// Scales the step of the dofs `dofs` (the arm, or one finger) from `q_previous` to `q`, and
+/// their velocities `qd`, so that none exceeds its joint's velocity limit (nor its acceleration
+/// limit, when the configuration has one), and keeps each inside its position limits: the loop
+/// respects the limits itself, in the step's direction, and the safety layer's clamp is for faults.
+template <class Dofs>
+void limit_group_step(std::span<const JointLimit> limits, double dt_s, const Dofs& dofs,
+                      const Eigen::VectorXd& q_previous, const Eigen::VectorXd& v_previous, Eigen::VectorXd& q,
+                      Eigen::VectorXd& qd) {
+  constexpr double kShare = 0.999;  // just inside the limit: rounding is no limit hit
+  double step_ratio = 1.0, velocity_ratio = 1.0;
+  for (int dof : dofs) {
+    const JointLimit& l = limits[static_cast<std::size_t>(dof)];
+    if (!(l.velocity > 0)) continue;
+    const double v_max = kShare * l.velocity;
+    double step = q[dof] - q_previous[dof];
+    if (l.acceleration > 0) {
+      // The reachable velocities this tick: v_previous +- a dt, and within +-v_max.
+      const double lo = std::max(-v_max, v_previous[dof] - kShare * l.acceleration * dt_s);
+      const double hi = std::min(v_max, v_previous[dof] + kShare * l.acceleration * dt_s);
+      step = std::clamp(step / dt_s, lo, hi) * dt_s;
+      q[dof] = q_previous[dof] + step;
+    }
+    step_ratio = std::max(step_ratio, std::abs(q[dof] - q_previous[dof]) / (v_max * dt_s));
+    velocity_ratio = std::max(velocity_ratio, std::abs(qd[dof]) / v_max);
+  }
+  for (int dof : dofs) {
+    const JointLimit& l = limits[static_cast<std::size_t>(dof)];
+    q[dof] = q_previous[dof] + (q[dof] - q_previous[dof]) / step_ratio;
+    qd[dof] /= velocity_ratio;
+    if (l.upper > l.lower) q[dof] = std::clamp(q[dof], l.lower, l.upper);
+  }
+}
+
+/// The command's step within the joint limits: the arm as one group, each finger as one (a fast
+/// finger does not slow the others).
+void limit_command_step(const Model& model, SessionData& d, PhysicsData& phys) {
+  const std::span<const JointLimit> limits = d.safety.limits;
+  if (limits.size() != static_cast<std::size_t>(model.robot.dof_count())) return;
+  const double dt = d.params.dt_s;
+  limit_group_step(limits, dt, model.hand.arm_dofs, phys.q_servo_previous, d.safety.previous_velocity_rad_s, phys.q_servo,
+                   phys.qd_target);
+  for (const FingerModel& f : model.hand.fingers)
+    limit_group_step(limits, dt, f.dofs, phys.q_servo_previous, d.safety.previous_velocity_rad_s, phys.q_servo,
+                     phys.qd_target);
+  phys.q_servo_previous = phys.q_servo;
+}
+
 void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
   const Params& p = d.params;
   arm_ik_step(model, p, d.hand.world_T_palm, phys.q_target, phys.ik);
@@ -36,6 +87,7 @@ void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
   phys.q_servo = phys.q_target;
   grip_force_control(model, p, d.tactile, phys.measured_kin, d.joint_position_measured_rad, d.grasp, phys.q_servo,
                      phys.qd_target, phys.gravity_ff);
+  limit_command_step(model, d, phys);
   command_driver(model, d, phys);
   compute_contacts(model, phys.true_kin, session_object(model, d), d.world_T_object_true, d.truth_contacts);
   d.palm_tracking_error_m =

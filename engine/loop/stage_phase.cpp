@@ -31,7 +31,7 @@ void update_in_hand_truth(const Model& model, SessionData& d, const PhysicsData&
 
 void update_phase(const Model& model, SessionData& d) {
   PhysicsData* phys = d.physics.get();
-  if (!phys) return;
+  if (!phys || d.grasp_refused) return;  // a refused object is not attempted: no phases
   int touching = 0;
   const int changed = update_touch_state(d.params, d.t_s, d.tactile, d.grasp, d.pad_changes, touching);
   for (int i = 0; i < changed; ++i) {

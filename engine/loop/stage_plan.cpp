@@ -49,6 +49,12 @@ void plan_from_measured(const Model& model, SessionData& d, PhysicsData& phys, c
 
 void plan(const Model& model, SessionData& d) {
   PhysicsData* phys = d.physics.get();
+  if (phys && d.grasp_refused) {
+    // A refused object is not attempted: the hand holds its start posture.
+    d.hand_reported.world_T_palm = d.hand.world_T_palm;
+    d.hand_reported.theta_rad = d.hand.theta_rad;
+    return;
+  }
   const bool was_approaching = d.virtual_object.active;
   const Pose target = grasp_target_pose(d.world_T_object_belief, d.t_s, d.virtual_object);
   if (was_approaching && !d.virtual_object.active) log_event(d, EventType::ApproachMerged);

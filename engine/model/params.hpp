@@ -99,6 +99,9 @@ struct Params {
   double grip_follow_leak = 0.2;         ///< leak of that follow: a steady drift is followed by 1 / (1 + leak)
   double grip_null_space_when_held = 0.0;  ///< 1: the null-space term runs while the hand holds the object
   double planner_null_space_scaled = 1.0;  ///< physics: 1 scales the null-space step by 1/max(1, eps_grasp)
+  // Feasibility (engine/grasp/feasibility): a physical session refuses an object the hand cannot grasp.
+  double feasibility_payload_margin = 2.0;  ///< the grip's friction hold must exceed the weight by this factor
+  double feasibility_refuse = 1.0;          ///< 1: an infeasible object is refused (not attempted); 0: attempted anyway
 
   // Sensors.
   double encoder_resolution_rad = 1e-4;

@@ -411,6 +411,21 @@ json grasp_json(const SessionData& data, const GraspReport& g) {
   return grasp;
 }
 
+json feasibility_json(const GraspFeasibility& f, bool refused) {
+  return {{"feasible", f.feasible},
+          {"refused", refused},
+          {"code", f.code},
+          {"reason", f.reason},
+          {"object_width_m", f.object_width_m},
+          {"object_height_m", f.object_height_m},
+          {"hand_span_max_m", f.hand.span_max_m},
+          {"hand_span_min_m", f.hand.span_min_m},
+          {"object_distance_m", f.object_distance_m},
+          {"arm_reach_m", f.hand.arm_reach_m},
+          {"weight_N", f.weight_N},
+          {"hold_capacity_N", f.hold_capacity_N}};
+}
+
 }  // namespace
 
 nlohmann::json run_summary(const Model& model, const SessionData& data) {
@@ -440,6 +455,7 @@ nlohmann::json run_summary(const Model& model, const SessionData& data) {
     j["grasp"] = grasp_json(data, g);
     success = g.success;
   }
+  if (data.setup.physics) j["feasibility"] = feasibility_json(data.feasibility, data.grasp_refused);
   // A lost object, or a summary that lost events, is no success.
   j["object_lost"] = data.object_lost;
   j["success"] = success && !data.object_lost && data.events_dropped == 0;

@@ -494,6 +494,14 @@ export function describeEvent(e: EventMessage, pads: ScenePad[] = []): string {
       return `scenario push ${mag(v)} N s`;
     case 'object_lost':
       return 'object lost: it is neither in the hand nor on the table (reset brings it back)';
+    case 'grasp_refused': {
+      // values: object width, hand span max, span min, object height (m), weight, hold capacity (N)
+      const cm = (m: number) => `${(m * 100).toFixed(1)} cm`;
+      return (
+        `grasp refused: the object is ${cm(v[0])} wide and ${cm(v[3])} tall, weighs ${v[4].toFixed(2)} N; ` +
+        `this hand spans ${cm(v[2])} to ${cm(v[1])} and holds ${v[5].toFixed(2)} N`
+      );
+    }
     default:
       return e.type.replace(/_/g, ' ');
   }

@@ -10,7 +10,7 @@ import type { MessageKind } from './messagelog';
 /// Events that come many times a second while grasping: listed under "contacts".
 const contactEvents = new Set(['touch', 'release', 'drag_started', 'drag_ended']);
 /// Events that need the user's attention.
-const alarmEvents = new Set(['object_lost', 'numerical_fault', 'watchdog_trip', 'estop']);
+const alarmEvents = new Set(['object_lost', 'grasp_refused', 'numerical_fault', 'watchdog_trip', 'estop']);
 
 export function eventKind(type: string): MessageKind {
   return contactEvents.has(type) ? 'contact' : alarmEvents.has(type) ? 'error' : 'event';
