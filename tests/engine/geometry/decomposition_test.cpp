@@ -9,31 +9,14 @@
 #include <random>
 #include <string>
 
+#include "support/bracket.hpp"
 #include "support/test_support.hpp"
 
 namespace graspd::engine {
 namespace {
 
-/// The bracket of tests/data/meshes/bracket.obj in its file frame: legs along x and z of 6 cm,
-/// 1 cm thick, 4 cm wide in y (|y| <= 2 cm).
-constexpr double kLeg = 0.06, kThick = 0.01, kHalfWidth = 0.02;
-
-/// Signed distance to the bracket's solid in its file frame, exact: outside, the nearer of its
-/// two leg boxes; inside, minus the distance to the complement (the outside of the bounding box,
-/// or the notch x > t, z > t).
-double bracket_distance_file(const Vec3& p) {
-  const auto box = [&](const Vec3& lo, const Vec3& hi) {
-    const Vec3 c = 0.5 * (lo + hi), h = 0.5 * (hi - lo);
-    const Vec3 q = (p - c).cwiseAbs() - h;
-    return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
-  };
-  const double a = box({0, -kHalfWidth, 0}, {kLeg, kHalfWidth, kThick});
-  const double b = box({0, -kHalfWidth, 0}, {kThick, kHalfWidth, kLeg});
-  if (std::min(a, b) > 0.0) return std::min(a, b);
-  const double to_outside = -box({0, -kHalfWidth, 0}, {kLeg, kHalfWidth, kLeg});
-  const double to_notch = std::hypot(std::max(kThick - p.x(), 0.0), std::max(kThick - p.z(), 0.0));
-  return -std::min(to_outside, to_notch);
-}
+using test::bracket_distance_file;
+constexpr double kLeg = test::kBracketLeg, kThick = test::kBracketThick, kHalfWidth = test::kBracketHalfWidth;
 
 LoadedMesh bracket() { return load_mesh(test::data_path("meshes/bracket.obj"), 1.0, true); }
 

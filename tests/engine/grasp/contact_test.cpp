@@ -6,6 +6,7 @@
 #include <random>
 
 #include "engine/grasp/planner.hpp"
+#include "support/bracket.hpp"
 #include "support/test_support.hpp"
 
 namespace graspd::engine {
@@ -145,6 +146,38 @@ TEST(Compensation, PalmCarriedWithTheObjectKeepsContactDistances) {
     const HandConfiguration q2 = moved(s.q, Eigen::VectorXd::Zero(m.finger_dof_count()), V * dc, h);
     const Eigen::VectorXd after = distances(m, q2, object, displace(s.world_T_object, h * dc));
     EXPECT_LT((after - before).norm() / h, 1e-3) << object.name;
+  }
+}
+
+/// A pad in a bracket's inner corner: the planner's contact is on the inner faces (the L's real
+/// surface), at the corner's free distance, not inside the hull that fills the notch.
+TEST(Contact, APadInABracketsInnerCornerSeesTheRealSurface) {
+  auto model = load_model(test::default_config());
+  std::vector<std::string> warnings;
+  const ObjectModel bracket = object_from_mesh(test::data_path("meshes/bracket.obj"), 0.1, 1.0, warnings);
+  ASSERT_TRUE(std::holds_alternative<ConvexParts>(bracket.shape));
+  ObjectModel hull = bracket;
+  hull.shape = std::get<ConvexParts>(bracket.shape).hull;
+  const Vec3 offset = load_mesh(test::data_path("meshes/bracket.obj"), 1.0, true).centroid_offset_m;
+  Pose world_T_object;
+  world_T_object.rotation = rotation_from_rpy(0.3, -0.2, 0.5);
+  world_T_object.translation_m = {0.45, 0.0, 0.8};
+  ContactState contacts;
+  resize_contacts(*model, contacts);
+  // Points of the notch's free space: 5 mm to 2 cm from the nearer leg.
+  for (const Vec3& corner_file : {Vec3(0.015, 0.0, 0.03), Vec3(0.03, 0.01, 0.02), Vec3(0.025, -0.005, 0.025)}) {
+    ASSERT_TRUE(test::in_bracket_notch(corner_file));
+    const double truth = test::bracket_distance_file(corner_file);
+    contacts.pad_point_world_m.col(0) = world_T_object * (corner_file - offset);
+    update_object_contact(hull, world_T_object, 0, contacts);
+    EXPECT_LT(contacts.distance_m[0], 0.0) << "the hull fills the notch";
+    update_object_contact(bracket, world_T_object, 0, contacts);
+    EXPECT_NEAR(contacts.distance_m[0], truth, 1e-4);
+    const Vec3 o_file = world_T_object.inverse() * Vec3(contacts.object_point_world_m.col(0)) + offset;
+    EXPECT_NEAR(test::bracket_distance_file(o_file), 0.0, 1e-4);
+    // The normal points out of an inner face, into the notch (+x or +z of the file frame).
+    const Vec3 n_file = world_T_object.rotation.transpose() * Vec3(contacts.object_normal_world.col(0));
+    EXPECT_GT(std::max(n_file.x(), n_file.z()), 0.99);
   }
 }
 
