@@ -24,7 +24,40 @@ void resize_grasp_controller(const Model& model, GraspControllerData& c) {
   c.pad_jacobian.setZero(3, model.finger_dof_count());
   c.finger_torque_Nm.setZero(model.finger_dof_count());
   c.pad_axis.setZero(model.finger_dof_count());
+  c.pad_finger.clear();
+  for (const PadModel& pad : model.hand.pads) c.pad_finger.push_back(pad.finger);
+  c.finger_touching.assign(model.hand.fingers.size(), 0);
+  c.fingers_with_pads = 0;
+  std::vector<bool> has_pad(model.hand.fingers.size(), false);
+  for (const PadModel& pad : model.hand.pads)
+    if (pad.finger >= 0 && !has_pad[static_cast<std::size_t>(pad.finger)]) {
+      has_pad[static_cast<std::size_t>(pad.finger)] = true;
+      ++c.fingers_with_pads;
+    }
 }
+
+namespace {
+
+/// Every finger with pads touches with one of them at least (a model without fingers on its
+/// pads: every pad touches).
+bool every_finger_touching(std::span<const TactileReading> tactile, GraspControllerData& c) {
+  const int pads = static_cast<int>(tactile.size());
+  if (static_cast<int>(c.pad_finger.size()) != pads || c.fingers_with_pads == 0) {
+    for (const TactileReading& r : tactile)
+      if (!r.touching) return false;
+    return true;
+  }
+  std::fill(c.finger_touching.begin(), c.finger_touching.end(), 0);
+  int fingers = 0;
+  for (int k = 0; k < pads; ++k) {
+    const int f = c.pad_finger[static_cast<std::size_t>(k)];
+    if (f < 0 || !tactile[static_cast<std::size_t>(k)].touching) continue;
+    if (c.finger_touching[static_cast<std::size_t>(f)]++ == 0) ++fingers;
+  }
+  return fingers == c.fingers_with_pads;
+}
+
+}  // namespace
 
 void reset_grasp_controller(const Params& params, GraspControllerData& c) {
   c.phase = GraspPhase::Approach;
@@ -54,7 +87,7 @@ int update_touch_state(const Params& params, double t_s, std::span<const Tactile
   }
   // Every pad touching, counted from when they all first did; a pad that lets go for less than
   // grip.touch_debounce_s (a flicker of the squeeze) does not restart the count.
-  if (touching == pads) {
+  if (every_finger_touching(tactile, c)) {
     if (c.touching_since_s < 0) c.touching_since_s = t_s;
     c.released_since_s = -1.0;
   } else if (c.touching_since_s >= 0) {
@@ -175,16 +208,12 @@ void limit_command_lead(const Params& p, bool hand_holds, const Pose& measured_p
 
 namespace {
 
-/// The force set point of the touching pads: grip.force_N once every pad has touched since the
+/// The force set point of the touching pads: grip.force_N once every finger has touched since the
 /// approach (for good: dropping back whenever one pad flickers off let the others lose the
 /// object), else grip.contact_force_N, so that the first finger to arrive does not shove the
 /// object across the table.
 double grip_set_point_N(const Params& p, std::span<const TactileReading> tactile, GraspControllerData& c) {
-  bool all_touching = c.phase >= GraspPhase::Held;
-  if (!all_touching) {
-    all_touching = true;
-    for (const TactileReading& r : tactile) all_touching = all_touching && r.touching;
-  }
+  const bool all_touching = c.phase >= GraspPhase::Held || every_finger_touching(tactile, c);
   if (c.phase == GraspPhase::Approach) c.squeezing = false;
   c.squeezing = c.squeezing || all_touching;
   return c.squeezing ? p.grip_force_N : std::min(p.grip_force_N, p.grip_contact_force_N);

@@ -49,7 +49,10 @@ struct GraspControllerData {
   double phase_since_s = 0.0;
   double motion_start_s = -1.0;        ///< when the held motion (lift) started; -1: not yet
   std::vector<bool> was_touching;      ///< per pad, last tick
-  double touching_since_s = -1.0;      ///< every pad touching since (debounced); -1: not all
+  double touching_since_s = -1.0;      ///< every finger touching since (debounced); -1: not all
+  std::vector<int> pad_finger;         ///< per pad: its finger (from the Model)
+  std::vector<int> finger_touching;    ///< scratch: per finger, its touching pads this tick
+  int fingers_with_pads = 0;
   double released_since_s = -1.0;      ///< when a pad last let go while all were counted as touching
   double closing_distance_m = 0.0;     ///< contact distance the closing fingers aim at
   bool squeezing = false;              ///< every pad has touched since the approach: squeeze at the set point
@@ -86,7 +89,9 @@ struct PadChange {
 };
 
 /// The pads' touch state: counts the touching pads, writes the pads that changed into `changes`
-/// (size m_c at least) and returns how many changed; keeps the debounced "every pad touching since".
+/// (size m_c at least) and returns how many changed; keeps the debounced "every finger touching
+/// since": each finger that carries pads touches with at least one of them (a hand with pads on
+/// several phalanges holds an object that its fingertips alone grasp).
 int update_touch_state(const Params& params, double t_s, std::span<const TactileReading> tactile,
                        GraspControllerData& c, std::span<PadChange> changes, int& touching);
 
