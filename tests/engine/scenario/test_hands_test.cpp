@@ -5,7 +5,9 @@
 
 #include <cmath>
 
+#include "engine/geometry/shape.hpp"
 #include "engine/scenario/scenario.hpp"
+#include "support/bracket.hpp"
 #include "support/test_support.hpp"
 
 namespace graspd::engine {
@@ -71,6 +73,59 @@ TEST(TestHands, HeadlessFig12RunsOnEveryHandAndObject) {
       std::printf("%-42s %-11s eps_contact %.3g initial convergence %.3f s\n", h.config, object,
                   rec.at(rec.size() - 1, c), report.initial_convergence_s);
     }
+  }
+}
+
+TEST(TestHands, ARefusedLiftIsNotAttempted) {
+  auto model = load_model(test::data_path("config/pinch2.json"));
+  const int big = model->object_index("big_sphere");
+  auto session = make_session(*model, make_setup(*model, "lift", model->defaults, big, 1, 1.0, true));
+  const Pose palm_start = session->hand.world_T_palm;
+  run_to_end(*model, *session);
+  int refused = 0, approaches = 0;
+  for (const Event& e : session->events) {
+    refused += e.type == EventType::GraspRefused ? 1 : 0;
+    approaches += e.type == EventType::ApproachStarted ? 1 : 0;
+  }
+  EXPECT_EQ(refused, 1);
+  EXPECT_EQ(approaches, 0);
+  EXPECT_EQ(session->grasp.phase, GraspPhase::Approach);
+  EXPECT_LT((session->hand.world_T_palm.translation_m - palm_start.translation_m).norm(), 1e-12);
+  const nlohmann::json summary = run_summary(*model, *session);
+  EXPECT_TRUE(summary["feasibility"]["refused"].get<bool>());
+  EXPECT_EQ(summary["feasibility"]["code"], "too_wide");
+  EXPECT_FALSE(summary["success"].get<bool>());
+  // Asked to, the session attempts it anyway.
+  Params anyway = model->defaults;
+  anyway.feasibility_refuse = 0.0;
+  auto attempted = make_session(*model, make_setup(*model, "lift", anyway, big, 1, 0.01, true));
+  EXPECT_FALSE(attempted->grasp_refused);
+  EXPECT_FALSE(attempted->feasibility.feasible);
+}
+
+// The grasp of a non-convex object touches its real surface: the default hand's headless fig12 on
+// the bracket ends with every pad's contact on the L itself (its exact signed distance ~0), none
+// on the hull's face across the inner corner, and the pads at their distance targets.
+TEST(TestHands, BracketGraspTouchesItsRealSurface) {
+  auto model = load_model(test::data_path("config/default_hand_test_objects.json"));
+  const int bracket = model->object_index("bracket");
+  ASSERT_TRUE(std::holds_alternative<ConvexParts>(model->objects[static_cast<std::size_t>(bracket)].shape));
+  const Vec3 offset = load_mesh(test::data_path("meshes/bracket.obj"), 1.0, true).centroid_offset_m;
+  const SessionSetup setup = make_setup(*model, "fig12", model->defaults, bracket, 1, 3.0);
+  auto session = make_session(*model, setup);
+  run_to_end(*model, *session);
+  const ContactState& c = session->planner.contacts;
+  const Pose object_T_world = session->world_T_object_true.inverse();
+  for (int k = 0; k < model->pad_count(); ++k) {
+    const Vec3 o_file = object_T_world * Vec3(c.object_point_world_m.col(k)) + offset;
+    const Vec3 x_file = object_T_world * Vec3(c.pad_point_world_m.col(k)) + offset;
+    std::printf("pad %d: contact (%.4f %.4f %.4f) m, pad (%.4f %.4f %.4f) m, true distance %.4f m, l_k %.4f m\n", k,
+                o_file.x(), o_file.y(), o_file.z(), x_file.x(), x_file.y(), x_file.z(), test::bracket_distance_file(x_file),
+                c.distance_m[k]);
+    EXPECT_NEAR(test::bracket_distance_file(o_file), 0.0, 5e-4) << "pad " << k;
+    // The planner's distance is the true one (a hull would put a pad in the notch at l_k < 0).
+    EXPECT_NEAR(c.distance_m[k], test::bracket_distance_file(x_file), 5e-4) << "pad " << k;
+    EXPECT_NEAR(c.distance_m[k], session->planner.distance_target_m[k], 2e-3) << "pad " << k;
   }
 }
 
