@@ -132,20 +132,20 @@ Eigen::MatrixXd inverse_mass_matrix(const Model& model, const Eigen::VectorXd& q
   return mass_matrix.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
 }
 
-/// The largest eigenvalue of the group's block of M^-1 normalised to a unit diagonal
-/// (D^-1/2 B D^-1/2): 1 for joints that move independently, up to the group's size when they
-/// move one mode together.
-double group_coupling(const Eigen::MatrixXd& inverse, const std::vector<int>& dofs) {
+/// The largest eigenvalue of dt^e G^1/2 B G^1/2, B the group's block of M^-1 and G its gains
+/// (kp with e = 2, kd with e = 1): the explicit step's largest factor over the group's coupled
+/// modes. For one joint it is dt^e g / I, the per-joint bound's measure.
+double coupled_step_factor(const Eigen::MatrixXd& inverse, const std::vector<int>& dofs, const Eigen::VectorXd& gain,
+                           double dt_power) {
   const auto n = static_cast<Eigen::Index>(dofs.size());
-  if (n < 2) return 1.0;
   Eigen::MatrixXd c(n, n);
   for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = 0; b < n; ++b)
-      c(a, b) = inverse(dofs[static_cast<size_t>(a)], dofs[static_cast<size_t>(b)]) /
-                std::sqrt(inverse(dofs[static_cast<size_t>(a)], dofs[static_cast<size_t>(a)]) *
-                          inverse(dofs[static_cast<size_t>(b)], dofs[static_cast<size_t>(b)]));
+    for (Eigen::Index b = 0; b < n; ++b) {
+      const int da = dofs[static_cast<size_t>(a)], db = dofs[static_cast<size_t>(b)];
+      c(a, b) = dt_power * std::sqrt(gain[da] * gain[db]) * inverse(da, db);
+    }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
-  return std::max(1.0, eig.eigenvalues().maxCoeff());
+  return eig.eigenvalues().maxCoeff();
 }
 
 }  // namespace
@@ -156,20 +156,36 @@ void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::Vec
   for (Eigen::Index j = 0; j < inverse.rows(); ++j) inertia[j] = 1.0 / inverse(j, j);
 }
 
-void servo_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia) {
+void servo_bounds(const Model& model, const Params& params, const Eigen::VectorXd& q, ServoBounds& bounds) {
   const Eigen::MatrixXd inverse = inverse_mass_matrix(model, q);
-  inertia.resize(inverse.rows());
-  for (Eigen::Index j = 0; j < inverse.rows(); ++j) inertia[j] = 1.0 / inverse(j, j);
+  const Eigen::Index n = inverse.rows();
+  bounds.inertia.resize(n);
+  for (Eigen::Index j = 0; j < n; ++j) bounds.inertia[j] = 1.0 / inverse(j, j);
+  bounds.kp_scale.setOnes(n);
+  bounds.kd_scale.setOnes(n);
+  Eigen::VectorXd kp(n), kd(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const JointGains g = servo_gains(model, params, static_cast<int>(j), bounds.inertia[j]);
+    kp[j] = g.kp;
+    kd[j] = g.kd;
+  }
+  const double dt = params.dt_s;
   auto bound_group = [&](const std::vector<int>& dofs) {
-    const double coupling = group_coupling(inverse, dofs);
-    for (int d : dofs) inertia[d] /= coupling;
+    if (dofs.size() < 2 || !(dt > 0.0)) return;
+    const double omega_max_dt = kServoOmegaDtMax;
+    const double stiffness = coupled_step_factor(inverse, dofs, kp, dt * dt) / (omega_max_dt * omega_max_dt);
+    const double damping = coupled_step_factor(inverse, dofs, kd, dt) / kServoCoupledDampingDtMax;
+    for (int d : dofs) {
+      bounds.kp_scale[d] = 1.0 / std::max(1.0, stiffness);
+      bounds.kd_scale[d] = 1.0 / std::max(1.0, damping);
+    }
   };
   bound_group(model.hand.arm_dofs);
   for (const FingerModel& f : model.hand.fingers) bound_group(f.dofs);
 }
 
 JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia,
-                       double damping_inertia) {
+                       double kp_scale, double kd_scale) {
   const JointModel& joint = model.robot.joints[static_cast<size_t>(model.robot.dof_joints[static_cast<size_t>(dof)])];
   const bool finger = model.hand.finger_index_of_dof(dof) >= 0;
   const double effort = joint.effort_limit > 0 ? joint.effort_limit : 1.0;
@@ -179,21 +195,21 @@ JointGains servo_gains(const Model& model, const Params& params, int dof, double
   if (!(reflected_inertia > 0.0) || !(params.dt_s > 0.0)) return g;
   const double omega_max = kServoOmegaDtMax / params.dt_s;
   g.kp = std::min(g.kp, omega_max * omega_max * reflected_inertia);
-  const double damped = damping_inertia >= 0.0 ? damping_inertia : reflected_inertia;
-  g.kd = std::min(g.kd, kServoDampingDtMax * damped / params.dt_s);
+  g.kd = std::min(g.kd, kServoDampingDtMax * reflected_inertia / params.dt_s);
+  g.kp *= kp_scale;
+  g.kd *= kd_scale;
   return g;
 }
 
-void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& reflected_inertia,
-                   const Eigen::VectorXd& damping_inertia, const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
+void servo_torques(const Model& model, const Params& params, const ServoBounds& bounds, const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
                    const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
                    const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque) {
   const RobotModel& robot = model.robot;
   for (int dof = 0; dof < robot.dof_count(); ++dof) {
     const JointModel& joint = robot.joints[static_cast<size_t>(robot.dof_joints[static_cast<size_t>(dof)])];
-    const double inertia = dof < reflected_inertia.size() ? reflected_inertia[dof] : 0.0;
-    const double damped = dof < damping_inertia.size() ? damping_inertia[dof] : inertia;
-    const JointGains g = servo_gains(model, params, dof, inertia, damped);
+    const bool known = dof < bounds.inertia.size() && dof < bounds.kp_scale.size() && dof < bounds.kd_scale.size();
+    const JointGains g = known ? servo_gains(model, params, dof, bounds.inertia[dof], bounds.kp_scale[dof], bounds.kd_scale[dof])
+                               : servo_gains(model, params, dof, 0.0);
     const double t = g.kp * (target_rad[dof] - position_rad[dof]) +
                      g.kd * (target_velocity_rad_s[dof] - velocity_rad_s[dof]) + feed_forward[dof];
     const double limit = joint.effort_limit > 0 ? joint.effort_limit : 1e9;

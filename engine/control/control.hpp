@@ -47,6 +47,12 @@ void servo_torques(const Model& model, const Params& params, const Eigen::Vector
 /// the margin).
 inline constexpr double kServoOmegaDtMax = 0.7;
 inline constexpr double kServoDampingDtMax = 1.0;
+/// The bound of a group's coupled damping mode (ServoBounds), below the one joint's: measured on
+/// five_light held at home for 2 s (engine_driver_test), its fingers oscillate at the effort
+/// limits with the coupled factor at 0.91 and hold within 0.001 rad at 0.83 (ODE's step is less
+/// stable than the linear semi-implicit model's limit of 2 says); the arms of the test hands sit
+/// at 0.73-0.83 and hold. 0.7 keeps a margin of 1.3 to the measured limit.
+inline constexpr double kServoCoupledDampingDtMax = 0.7;
 
 /// The reflected inertia of every robot dof at the posture `q` (kg m^2, kg for prismatic
 /// joints): 1 / (M^-1)_jj of the joint-space inertia matrix M, the inertia the joint moves when
@@ -54,32 +60,38 @@ inline constexpr double kServoDampingDtMax = 1.0;
 /// Allocates; call it once (e.g. at the home posture) and keep the result.
 void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia);
 
-/// The inertia each dof's servo gains are bounded on: its reflected inertia divided by the
-/// coupling of its group (the arm; each finger), the largest eigenvalue of the group's block of
-/// M^-1 normalised to a unit diagonal (1: joints that move alone; up to the joint count when they
-/// move one mode). Every joint of a finger damped at its own bound drives the finger's coupled
-/// mode that many times past it: a light three-phalanx finger's explicit damping then oscillates
-/// at its effort limits (five_light: coupling 2.3, 1.28 rad). So divided (stiffness and damping:
-/// the damping's alone left 0.67 rad), the group stays stable.
-/// Allocates; call it once.
-void servo_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia);
-
 /// The servo gains of one dof: the nominal kp, kd (effort limit times the per-effort params),
-/// reduced where the step would not be stable on `reflected_inertia` (see kServoOmegaDtMax).
+/// reduced where the step would not be stable on `reflected_inertia` (see kServoOmegaDtMax), then
+/// times `kp_scale`, `kd_scale` (its group's coupled bound, ServoBounds).
 struct JointGains {
   double kp = 0.0;  ///< N m/rad (N/m)
   double kd = 0.0;  ///< N m s/rad (N s/m)
 };
-/// `damping_inertia` (servo_inertias) bounds kd when given (>= 0), else `reflected_inertia` does.
 JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia,
-                       double damping_inertia = -1.0);
+                       double kp_scale = 1.0, double kd_scale = 1.0);
 
-/// servo_torques with the gains bounded on each dof's reflected inertia (`reflected_inertia`,
-/// from reflected_inertias): stable at params.dt_s for any link masses. Allocation free.
-void servo_torques(const Model& model, const Params& params, const Eigen::VectorXd& reflected_inertia,
-                   const Eigen::VectorXd& damping_inertia, const Eigen::VectorXd& target_rad, const Eigen::VectorXd& target_velocity_rad_s,
-                   const Eigen::VectorXd& position_rad, const Eigen::VectorXd& velocity_rad_s,
-                   const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
+/// What bounds each dof's servo gains: its reflected inertia (kg m^2 or kg), and the scale of its
+/// group's gains (the arm; each finger) that keeps the group's coupled modes within the same
+/// bounds: the largest eigenvalue of dt^2 Kp^1/2 B Kp^1/2 (B the group's block of M^-1, Kp the
+/// per-joint bounded gains) at most kServoOmegaDtMax^2, of dt Kd^1/2 B Kd^1/2 at most
+/// kServoCoupledDampingDtMax. A finger whose joints each sit at their own bound moves one coupled
+/// mode up to its joint count times past it: five_light's light three-phalanx fingers (per-joint
+/// bounds: 1.28 rad of oscillation at the effort limits over 2 s). A group whose gains are below
+/// their bounds (the default hand's and pinch2's fingers) keeps them: scale 1.
+struct ServoBounds {
+  Eigen::VectorXd inertia;   ///< per dof: 1 / (M^-1)_jj
+  Eigen::VectorXd kp_scale;  ///< per dof, one value per group, in (0, 1]
+  Eigen::VectorXd kd_scale;
+};
+/// At the posture `q`, with the gains `params` gives (its per-effort gains and dt_s).
+/// Allocates; call it once (e.g. at the home posture) and keep the result.
+void servo_bounds(const Model& model, const Params& params, const Eigen::VectorXd& q, ServoBounds& bounds);
+
+/// servo_torques with the gains bounded by `bounds` (servo_bounds): stable at params.dt_s for any
+/// link masses. Allocation free.
+void servo_torques(const Model& model, const Params& params, const ServoBounds& bounds, const Eigen::VectorXd& target_rad,
+                   const Eigen::VectorXd& target_velocity_rad_s, const Eigen::VectorXd& position_rad,
+                   const Eigen::VectorXd& velocity_rad_s, const Eigen::VectorXd& feed_forward, Eigen::VectorXd& torque);
 
 /// The drag spring: critically damped, stiffness k = mass * drag_stiffness_per_kg, force
 /// clamped to drag_max_force_N; applied at the grabbed point.

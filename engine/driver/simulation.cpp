@@ -30,10 +30,7 @@ DriverResult SimulationDriver::init(const DriverInfo& info, const std::string&) 
   measured_q_rad_.setZero(n);
   torque_Nm_.setZero(n);
   target_q_rad_.setZero(n);
-  // Both gains on the coupled bound: the damping alone on it still let five_light's fingers
-  // deflect 0.67 rad (the stiffness and the damping share the explicit step's margin).
-  servo_inertias(model_, home_joint_positions_rad(model_), reflected_inertia_);
-  damping_inertia_ = reflected_inertia_;
+  servo_bounds(model_, params_, home_joint_positions_rad(model_), servo_bounds_);
   return DriverResult::Ok;
 }
 DriverResult SimulationDriver::configure() { return DriverResult::Ok; }
@@ -70,7 +67,7 @@ DriverResult SimulationDriver::write(double, const DriverCommand& c) {
   target_q_rad_ = c.position_rad;
   for (std::size_t i = 0; i < c.mode.size(); ++i)
     if (c.mode[i] == CommandMode::Velocity) target_q_rad_[static_cast<Eigen::Index>(i)] = measured_q_rad_[static_cast<Eigen::Index>(i)];
-  servo_torques(model_, params_, reflected_inertia_, damping_inertia_, target_q_rad_, c.velocity_rad_s, measured_q_rad_, world_state_.joint_velocity_rad_s,
+  servo_torques(model_, params_, servo_bounds_, target_q_rad_, c.velocity_rad_s, measured_q_rad_, world_state_.joint_velocity_rad_s,
                 c.torque_Nm, torque_Nm_);
   for (std::size_t i = 0; i < c.mode.size(); ++i) {
     const auto dof = static_cast<Eigen::Index>(i);

@@ -7,6 +7,7 @@
 
 #include <random>
 
+#include "engine/control/control.hpp"
 #include "engine/driver/driver.hpp"
 #include "engine/model/model.hpp"
 #include "engine/world/world.hpp"
@@ -45,8 +46,7 @@ class SimulationDriver final : public Driver {
   std::mt19937_64& rng_;
   const Params& params_;
   Eigen::VectorXd measured_q_rad_, torque_Nm_, target_q_rad_;
-  Eigen::VectorXd reflected_inertia_;  ///< per dof at the home posture, each group's coupling divided out (servo_inertias): bounds the stiffness
-  Eigen::VectorXd damping_inertia_;    ///< the same: bounds the damping
+  ServoBounds servo_bounds_;  ///< at the home posture (servo_bounds): bounds the servo gains
   bool active_ = false;
   std::uint64_t sequence_ = 0;
   DriverStatistics stats_;

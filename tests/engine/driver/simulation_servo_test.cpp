@@ -1,5 +1,5 @@
 // The simulation driver's joint servos on hands unlike the default: gains bounded on each joint's
-// reflected inertia and each finger's coupling (the default hand's stay the nominal ones); a hand
+// reflected inertia and each group's coupled modes (the default hand's stay the nominal ones); a hand
 // with 5-15 g phalanges held still at home for 2 s at 1 ms.
 #include <gtest/gtest.h>
 
@@ -77,64 +77,79 @@ TEST(SimulationServo, LightHandStaysFiniteAndTheArmHolds) {
 // deflected 1.28 rad over 2 s (measured 2026-12-22; 1.29 with kp / 4, 1.31 with 100 QuickStep
 // iterations, 0.0014 with kd = 0): the explicit damping of a finger's three joints, each at
 // kd dt / I = 1, drives the finger's one coupled mode past the explicit step's limit (2), and
-// the oscillation saturates at the effort limits. The gains are now bounded on servo_inertias
-// (each finger's coupling beyond kServoCouplingMax divided out).
+// the oscillation saturates at the effort limits. The gains are now bounded on each group's
+// coupled modes too (servo_bounds).
 TEST(SimulationServo, LightHandFingersHoldStillAtOneMillisecond) {
   auto model = load_model(test::data_path("config/five_light.json"));
   const HoldResult r = hold_home(model, 2.0, model->defaults);
   EXPECT_TRUE(r.finite);
   EXPECT_LT(r.finger_error_max_rad, 0.02);
+  std::printf("five_light held 2 s: finger error max %.4g rad\n", r.finger_error_max_rad);
 }
 
-TEST(SimulationServo, ServoInertiasDivideOutEachFingersCoupling) {
-  auto model = load_model(test::data_path("config/five_light.json"));
-  const Eigen::VectorXd home = home_joint_positions_rad(*model);
-  Eigen::VectorXd reflected, servo;
-  reflected_inertias(*model, home, reflected);
-  servo_inertias(*model, home, servo);
-  ASSERT_EQ(servo.size(), reflected.size());
-  for (const FingerModel& f : model->hand.fingers) {
-    // One factor per finger: every joint of it divided by the same, between 1 and its joint count.
-    const double coupling = reflected[f.dofs.front()] / servo[f.dofs.front()];
-    EXPECT_GT(coupling, 1.0) << f.name;
-    EXPECT_LE(coupling, static_cast<double>(f.dofs.size()) + 1e-9) << f.name;
-    std::printf("%s: servo inertias divided by %.3f\n", f.name.c_str(), coupling);
-    for (int d : f.dofs) EXPECT_NEAR(reflected[d] / servo[d], coupling, 1e-9 * coupling) << f.name;
+// The group scale: one value per group, in (0, 1]; below 1 only where the per-joint bounded
+// gains' coupled modes exceed the one-joint bounds (five_light's and quad3's light fingers).
+void expect_group_scales(const Model& model, const ServoBounds& b, bool fingers_scaled) {
+  for (const FingerModel& f : model.hand.fingers) {
+    const double kp = b.kp_scale[f.dofs.front()], kd = b.kd_scale[f.dofs.front()];
+    for (int d : f.dofs) {
+      EXPECT_EQ(b.kp_scale[d], kp) << f.name;
+      EXPECT_EQ(b.kd_scale[d], kd) << f.name;
+    }
+    EXPECT_GT(kp, 0.0) << f.name;
+    EXPECT_LE(kp, 1.0) << f.name;
+    EXPECT_LE(kd, 1.0) << f.name;
+    if (fingers_scaled) EXPECT_LT(std::min(kp, kd), 1.0) << f.name;
+    else EXPECT_EQ(std::min(kp, kd), 1.0) << f.name;
   }
 }
 
-TEST(SimulationServo, DefaultHandGainsStayNearTheNominalOnes) {
-  auto model = load_model(test::default_config());
-  Eigen::VectorXd inertia;
-  servo_inertias(*model, home_joint_positions_rad(*model), inertia);  // as the simulation driver bounds them
-  ASSERT_EQ(inertia.size(), model->robot.dof_count());
-  // The coupled bound lowers three of the default hand's gains a little (measured 2026-12-22:
-  // the distal flexions' kp 1.6 -> 1.2 N m/rad, wrist_pitch's kd 0.6 -> 0.45 N m s/rad); the
-  // rest stay nominal, and none falls below 70% of it.
-  int bounded = 0;
-  for (int d = 0; d < model->robot.dof_count(); ++d) {
-    EXPECT_GT(inertia[d], 0.0);
-    const JointGains g = servo_gains(*model, model->defaults, d, inertia[d], inertia[d]);
-    const JointGains nominal = servo_gains(*model, model->defaults, d, 0.0);
-    const std::string& name = model->robot.joints[model->robot.dof_joints[d]].name;
-    EXPECT_GE(g.kp, 0.7 * nominal.kp) << name;
-    EXPECT_GE(g.kd, 0.7 * nominal.kd) << name;
-    bounded += g.kp < nominal.kp || g.kd < nominal.kd ? 1 : 0;
+TEST(SimulationServo, OnlyGroupsPastTheCoupledBoundAreScaled) {
+  for (const char* config : {"config/five_light.json", "config/quad3.json"}) {
+    auto model = load_model(test::data_path(config));
+    ServoBounds b;
+    servo_bounds(*model, model->defaults, home_joint_positions_rad(*model), b);
+    expect_group_scales(*model, b, true);
   }
-  EXPECT_LE(bounded, 4);
+  auto pinch2 = load_model(test::data_path("config/pinch2.json"));
+  ServoBounds b;
+  servo_bounds(*pinch2, pinch2->defaults, home_joint_positions_rad(*pinch2), b);
+  expect_group_scales(*pinch2, b, false);
+}
+
+// The default hand's and pinch2's finger gains are the nominal ones: their per-joint bounds do not
+// bind and neither do their fingers' coupled modes (a bound on each finger's coupling regardless
+// of its gains lowered their distal kp 1.6 -> 1.2 N m/rad, and pinch2's lift went 13 -> 9 of 32,
+// seeds 1-4). Their arms' stiffness stays nominal, their damping within 85% of it (the arms'
+// coupled damping factor is 0.78-0.79, over kServoCoupledDampingDtMax).
+TEST(SimulationServo, DefaultHandAndPinch2KeepTheirNominalFingerGains) {
+  for (const std::string& config : {test::default_config(), test::data_path("config/pinch2.json")}) {
+    auto model = load_model(config);
+    ServoBounds b;
+    servo_bounds(*model, model->defaults, home_joint_positions_rad(*model), b);
+    ASSERT_EQ(b.inertia.size(), model->robot.dof_count());
+    for (int d = 0; d < model->robot.dof_count(); ++d) {
+      EXPECT_GT(b.inertia[d], 0.0);
+      const JointGains g = servo_gains(*model, model->defaults, d, b.inertia[d], b.kp_scale[d], b.kd_scale[d]);
+      const JointGains nominal = servo_gains(*model, model->defaults, d, 0.0);
+      const std::string& name = model->robot.joints[model->robot.dof_joints[d]].name;
+      EXPECT_EQ(g.kp, nominal.kp) << config << " " << name;
+      if (model->hand.finger_index_of_dof(d) >= 0) EXPECT_EQ(g.kd, nominal.kd) << config << " " << name;
+      else EXPECT_GE(g.kd, 0.85 * nominal.kd) << config << " " << name;
+    }
+  }
 }
 
 TEST(SimulationServo, LightLinksGetBoundedGains) {
   auto model = load_model(test::data_path("config/five_light.json"));
-  Eigen::VectorXd inertia;
-  servo_inertias(*model, home_joint_positions_rad(*model), inertia);
-  const Eigen::VectorXd& damping = inertia;
+  ServoBounds b;
+  servo_bounds(*model, model->defaults, home_joint_positions_rad(*model), b);
   const double dt = model->defaults.dt_s;
   int bounded = 0;
   for (int d : model->hand.finger_dofs) {
-    const JointGains g = servo_gains(*model, model->defaults, d, inertia[d], damping[d]);
-    EXPECT_LE(std::sqrt(g.kp / inertia[d]) * dt, kServoOmegaDtMax * (1 + 1e-12));
-    EXPECT_LE(g.kd * dt / damping[d], kServoDampingDtMax * (1 + 1e-12));
+    const JointGains g = servo_gains(*model, model->defaults, d, b.inertia[d], b.kp_scale[d], b.kd_scale[d]);
+    EXPECT_LE(std::sqrt(g.kp / b.inertia[d]) * dt, kServoOmegaDtMax * (1 + 1e-12));
+    EXPECT_LE(g.kd * dt / b.inertia[d], kServoDampingDtMax * (1 + 1e-12));
     bounded += g.kp < servo_gains(*model, model->defaults, d, 0.0).kp ? 1 : 0;
   }
   EXPECT_GT(bounded, 0) << "the 5 g phalanges' nominal gains exceed the bound";
