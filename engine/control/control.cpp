@@ -148,6 +148,21 @@ double coupled_step_factor(const Eigen::MatrixXd& inverse, const std::vector<int
   return eig.eigenvalues().maxCoeff();
 }
 
+/// The largest eigenvalue of the group's block of M^-1 normalised to a unit diagonal
+/// (D^-1/2 B D^-1/2): 1 for joints that move independently, up to the group's size when they
+/// move one mode together.
+double group_coupling(const Eigen::MatrixXd& inverse, const std::vector<int>& dofs) {
+  const auto n = static_cast<Eigen::Index>(dofs.size());
+  Eigen::MatrixXd c(n, n);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b) {
+      const int da = dofs[static_cast<size_t>(a)], db = dofs[static_cast<size_t>(b)];
+      c(a, b) = inverse(da, db) / std::sqrt(inverse(da, da) * inverse(db, db));
+    }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
+  return std::max(1.0, eig.eigenvalues().maxCoeff());
+}
+
 }  // namespace
 
 void reflected_inertias(const Model& model, const Eigen::VectorXd& q, Eigen::VectorXd& inertia) {
@@ -172,12 +187,16 @@ void servo_bounds(const Model& model, const Params& params, const Eigen::VectorX
   const double dt = params.dt_s;
   auto bound_group = [&](const std::vector<int>& dofs) {
     if (dofs.size() < 2 || !(dt > 0.0)) return;
-    const double omega_max_dt = kServoOmegaDtMax;
-    const double stiffness = coupled_step_factor(inverse, dofs, kp, dt * dt) / (omega_max_dt * omega_max_dt);
+    const double stiffness = coupled_step_factor(inverse, dofs, kp, dt * dt) / (kServoOmegaDtMax * kServoOmegaDtMax);
     const double damping = coupled_step_factor(inverse, dofs, kd, dt) / kServoCoupledDampingDtMax;
+    if (stiffness <= 1.0 && damping <= 1.0) return;  // its coupled modes are within the bounds
+    // Past them: each joint bounded on its inertia with the group's coupling divided out (a joint
+    // far below its own bound keeps its gains).
+    const double coupling = group_coupling(inverse, dofs);
     for (int d : dofs) {
-      bounds.kp_scale[d] = 1.0 / std::max(1.0, stiffness);
-      bounds.kd_scale[d] = 1.0 / std::max(1.0, damping);
+      const JointGains g = servo_gains(model, params, d, bounds.inertia[d] / coupling);
+      bounds.kp_scale[d] = kp[d] > 0.0 ? g.kp / kp[d] : 1.0;
+      bounds.kd_scale[d] = kd[d] > 0.0 ? g.kd / kd[d] : 1.0;
     }
   };
   bound_group(model.hand.arm_dofs);

@@ -70,17 +70,19 @@ struct JointGains {
 JointGains servo_gains(const Model& model, const Params& params, int dof, double reflected_inertia,
                        double kp_scale = 1.0, double kd_scale = 1.0);
 
-/// What bounds each dof's servo gains: its reflected inertia (kg m^2 or kg), and the scale of its
-/// group's gains (the arm; each finger) that keeps the group's coupled modes within the same
-/// bounds: the largest eigenvalue of dt^2 Kp^1/2 B Kp^1/2 (B the group's block of M^-1, Kp the
-/// per-joint bounded gains) at most kServoOmegaDtMax^2, of dt Kd^1/2 B Kd^1/2 at most
-/// kServoCoupledDampingDtMax. A finger whose joints each sit at their own bound moves one coupled
-/// mode up to its joint count times past it: five_light's light three-phalanx fingers (per-joint
-/// bounds: 1.28 rad of oscillation at the effort limits over 2 s). A group whose gains are below
-/// their bounds (the default hand's and pinch2's fingers) keeps them: scale 1.
+/// What bounds each dof's servo gains: its reflected inertia (kg m^2 or kg), and a scale of its
+/// gains from its group (the arm; each finger). A group is checked on its coupled modes: the
+/// largest eigenvalue of dt^2 Kp^1/2 B Kp^1/2 (B the group's block of M^-1, Kp the per-joint
+/// bounded gains) against kServoOmegaDtMax^2, of dt Kd^1/2 B Kd^1/2 against
+/// kServoCoupledDampingDtMax. A group within both keeps its gains (scale 1: the default hand's and
+/// pinch2's fingers); a group past either has each joint bounded on its inertia divided by the
+/// group's coupling (the largest eigenvalue of B normalised to a unit diagonal: up to the joint
+/// count when the joints move one mode), so a joint far below its own bound keeps its gains.
+/// A finger whose joints each sit at their own bound drives its coupled mode past the step's
+/// limit: five_light's light three-phalanx fingers oscillated 1.28 rad at the effort limits.
 struct ServoBounds {
   Eigen::VectorXd inertia;   ///< per dof: 1 / (M^-1)_jj
-  Eigen::VectorXd kp_scale;  ///< per dof, one value per group, in (0, 1]
+  Eigen::VectorXd kp_scale;  ///< per dof, in (0, 1]
   Eigen::VectorXd kd_scale;
 };
 /// At the posture `q`, with the gains `params` gives (its per-effort gains and dt_s).

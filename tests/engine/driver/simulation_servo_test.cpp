@@ -3,6 +3,7 @@
 // with 5-15 g phalanges held still at home for 2 s at 1 ms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/control/control.hpp"
@@ -87,20 +88,20 @@ TEST(SimulationServo, LightHandFingersHoldStillAtOneMillisecond) {
   std::printf("five_light held 2 s: finger error max %.4g rad\n", r.finger_error_max_rad);
 }
 
-// The group scale: one value per group, in (0, 1]; below 1 only where the per-joint bounded
-// gains' coupled modes exceed the one-joint bounds (five_light's and quad3's light fingers).
+// The scales are in (0, 1]; a finger has some below 1 only where its per-joint bounded gains'
+// coupled modes exceed the bounds (five_light's and quad3's light fingers).
 void expect_group_scales(const Model& model, const ServoBounds& b, bool fingers_scaled) {
   for (const FingerModel& f : model.hand.fingers) {
-    const double kp = b.kp_scale[f.dofs.front()], kd = b.kd_scale[f.dofs.front()];
+    double lowest = 1.0;
     for (int d : f.dofs) {
-      EXPECT_EQ(b.kp_scale[d], kp) << f.name;
-      EXPECT_EQ(b.kd_scale[d], kd) << f.name;
+      EXPECT_GT(b.kp_scale[d], 0.0) << f.name;
+      EXPECT_GT(b.kd_scale[d], 0.0) << f.name;
+      EXPECT_LE(b.kp_scale[d], 1.0) << f.name;
+      EXPECT_LE(b.kd_scale[d], 1.0) << f.name;
+      lowest = std::min({lowest, b.kp_scale[d], b.kd_scale[d]});
     }
-    EXPECT_GT(kp, 0.0) << f.name;
-    EXPECT_LE(kp, 1.0) << f.name;
-    EXPECT_LE(kd, 1.0) << f.name;
-    if (fingers_scaled) EXPECT_LT(std::min(kp, kd), 1.0) << f.name;
-    else EXPECT_EQ(std::min(kp, kd), 1.0) << f.name;
+    if (fingers_scaled) EXPECT_LT(lowest, 1.0) << f.name;
+    else EXPECT_EQ(lowest, 1.0) << f.name;
   }
 }
 
@@ -120,8 +121,8 @@ TEST(SimulationServo, OnlyGroupsPastTheCoupledBoundAreScaled) {
 // The default hand's and pinch2's finger gains are the nominal ones: their per-joint bounds do not
 // bind and neither do their fingers' coupled modes (a bound on each finger's coupling regardless
 // of its gains lowered their distal kp 1.6 -> 1.2 N m/rad, and pinch2's lift went 13 -> 9 of 32,
-// seeds 1-4). Their arms' stiffness stays nominal, their damping within 85% of it (the arms'
-// coupled damping factor is 0.78-0.79, over kServoCoupledDampingDtMax).
+// seeds 1-4). Their arms' stiffness stays nominal, their damping within 70% of it (the arms'
+// coupled damping factor is 0.78-0.79, over kServoCoupledDampingDtMax: wrist_pitch 0.6 -> 0.45).
 TEST(SimulationServo, DefaultHandAndPinch2KeepTheirNominalFingerGains) {
   for (const std::string& config : {test::default_config(), test::data_path("config/pinch2.json")}) {
     auto model = load_model(config);
@@ -135,7 +136,7 @@ TEST(SimulationServo, DefaultHandAndPinch2KeepTheirNominalFingerGains) {
       const std::string& name = model->robot.joints[model->robot.dof_joints[d]].name;
       EXPECT_EQ(g.kp, nominal.kp) << config << " " << name;
       if (model->hand.finger_index_of_dof(d) >= 0) EXPECT_EQ(g.kd, nominal.kd) << config << " " << name;
-      else EXPECT_GE(g.kd, 0.85 * nominal.kd) << config << " " << name;
+      else EXPECT_GE(g.kd, 0.7 * nominal.kd) << config << " " << name;
     }
   }
 }
