@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "engine/grasp/virtual_object.hpp"
 
@@ -21,6 +22,8 @@ const char* phase_name(GraspPhase phase) {
 void resize_grasp_controller(const Model& model, GraspControllerData& c) {
   c.was_touching.assign(static_cast<std::size_t>(model.pad_count()), false);
   c.grip_force_command_N.setZero(model.pad_count());
+  c.force_blend.setZero(model.pad_count());
+  c.untouched_s.setConstant(model.pad_count(), std::numeric_limits<double>::infinity());
   c.pad_jacobian.setZero(3, model.finger_dof_count());
   c.finger_torque_Nm.setZero(model.finger_dof_count());
   c.pad_axis.setZero(model.finger_dof_count());
@@ -72,6 +75,8 @@ void reset_grasp_controller(const Params& params, GraspControllerData& c) {
   c.squeezing = false;
   std::fill(c.was_touching.begin(), c.was_touching.end(), false);
   c.grip_force_command_N.setZero();
+  c.force_blend.setZero();
+  c.untouched_s.setConstant(std::numeric_limits<double>::infinity());
 }
 
 int update_touch_state(const Params& params, double t_s, std::span<const TactileReading> tactile,
@@ -219,8 +224,9 @@ double grip_set_point_N(const Params& p, std::span<const TactileReading> tactile
   return c.squeezing ? p.grip_force_N : std::min(p.grip_force_N, p.grip_contact_force_N);
 }
 
-/// Removes the servo's error and velocity along the force-controlled direction `axis` (J^T n).
-void project_out_along(const Model& model, const Eigen::VectorXd& axis, double axis_sq,
+/// Removes the share `blend` (0-1) of the servo's error and velocity along the force-controlled
+/// direction `axis` (J^T n).
+void project_out_along(const Model& model, const Eigen::VectorXd& axis, double axis_sq, double blend,
                        const Eigen::VectorXd& joint_position_measured_rad, Eigen::VectorXd& q_servo,
                        Eigen::VectorXd& qd_target) {
   const int m_theta = model.finger_dof_count();
@@ -232,8 +238,8 @@ void project_out_along(const Model& model, const Eigen::VectorXd& axis, double a
   }
   for (int i = 0; i < m_theta; ++i) {
     const int dof = model.hand.finger_dofs[static_cast<std::size_t>(i)];
-    q_servo[dof] -= axis[i] * error_along / axis_sq;
-    qd_target[dof] -= axis[i] * velocity_along / axis_sq;
+    q_servo[dof] -= blend * axis[i] * error_along / axis_sq;
+    qd_target[dof] -= blend * axis[i] * velocity_along / axis_sq;
   }
 }
 
@@ -246,24 +252,31 @@ void grip_force_control(const Model& model, const Params& p, std::span<const Tac
   c.finger_torque_Nm.setZero();
   const double set_point_N = grip_set_point_N(p, tactile, c);
   const double rate_N = p.grip_force_N * p.dt_s / std::max(p.grip_ramp_s, p.dt_s);  // per tick
+  const double blend_rate = p.dt_s / std::max(p.grip_force_blend_s, p.dt_s);          // per tick
   for (int k = 0; k < model.pad_count(); ++k) {
     const TactileReading& r = tactile[static_cast<std::size_t>(k)];
     double& f = c.grip_force_command_N[k];
-    const bool pressing = r.touching && c.phase != GraspPhase::Approach;
+    // A pad that let go for at most grip.touch_debounce_s still presses: the force loop, not the
+    // position servo, closes the gap of a contact that flickers from tick to tick.
+    double& untouched_s = c.untouched_s[k];
+    untouched_s = r.touching ? 0.0 : untouched_s + p.dt_s;
+    const bool pressing = untouched_s <= p.grip_touch_debounce_s && c.phase != GraspPhase::Approach;
     if (pressing)
       f = std::clamp(f + std::clamp(p.grip_force_gain * (set_point_N - r.force_N) * p.dt_s, -rate_N, rate_N), 0.0,
                      p.grip_force_max_factor * p.grip_force_N);
     else
       f = std::max(0.0, f - rate_N);
-    if (!pressing && f <= 0.0) continue;
+    double& blend = c.force_blend[k];
+    blend = std::clamp(blend + (pressing ? blend_rate : -blend_rate), 0.0, 1.0);
+    if (!pressing && f <= 0.0 && blend <= 0.0) continue;
     // At the contact the pad's tactile sensor feels (it may lie off the pad's own point).
     if (r.touching && r.located) pad_jacobian_at(model, measured_kin, k, r.point_world_m, c.pad_jacobian, 0);
     else pad_jacobian(model, measured_kin, k, c.pad_jacobian, 0);
     c.pad_axis.noalias() = c.pad_jacobian.transpose() * pad_normal_world(model, measured_kin, k);
     c.finger_torque_Nm += c.pad_axis * f;
     const double axis_sq = c.pad_axis.squaredNorm();
-    if (!pressing || axis_sq < 1e-12) continue;
-    project_out_along(model, c.pad_axis, axis_sq, joint_position_measured_rad, q_servo, qd_target);
+    if (blend <= 0.0 || axis_sq < 1e-12) continue;
+    project_out_along(model, c.pad_axis, axis_sq, blend, joint_position_measured_rad, q_servo, qd_target);
   }
   for (int i = 0; i < model.finger_dof_count(); ++i)
     feed_forward_Nm[model.hand.finger_dofs[static_cast<std::size_t>(i)]] += c.finger_torque_Nm[i];

@@ -66,6 +66,8 @@ struct GraspControllerData {
   Vec3 yield_m = Vec3::Zero();
   Vec3 drag_centre_m = Vec3::Zero();               ///< centre of the drag path
   Eigen::VectorXd grip_force_command_N;            ///< per pad: the normal force its finger presses with
+  Eigen::VectorXd force_blend;                     ///< per pad, 0-1: how much of its direction the force loop has
+  Eigen::VectorXd untouched_s;                     ///< per pad: time since its tactile sensor last felt a touch
   Eigen::MatrixXd pad_jacobian;                    ///< scratch: 3 x m_theta
   Eigen::VectorXd finger_torque_Nm;                ///< scratch: m_theta
   Eigen::VectorXd pad_axis;                        ///< scratch: J^T n of one pad, m_theta

@@ -84,7 +84,6 @@ void allocate_physics(const Model& model, SessionData& d) {
   p.theta_before.setZero(model.finger_dof_count());
   p.gravity_ff.setZero(model.robot.dof_count());
   p.q_servo.setZero(model.robot.dof_count());
-  p.q_servo_previous.setZero(model.robot.dof_count());
   d.tactile.assign(static_cast<size_t>(model.pad_count()), TactileReading{});
   d.joint_position_measured_rad.setZero(model.robot.dof_count());
   d.joint_torque_Nm.setZero(model.robot.dof_count());
@@ -108,7 +107,6 @@ void reset_physics(const Model& model, SessionData& d) {
   p.q_target = robot_start_posture(model, s);
   p.q_target_previous = p.q_target;
   p.q_servo = p.q_target;
-  p.q_servo_previous = p.q_target;
   p.qd_target.setZero(model.robot.dof_count());
   start_driver(model, d);
   p.world->set_params(d.params);

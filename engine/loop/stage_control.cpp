@@ -62,18 +62,16 @@ void limit_group_step(std::span<const JointLimit> limits, double dt_s, const Dof
   }
 }
 
-/// The command's step within the joint limits: the arm as one group, each finger as one (a fast
-/// finger does not slow the others).
-void limit_command_step(const Model& model, SessionData& d, PhysicsData& phys) {
+/// The step of the command `q` (velocities `qd`) from `q_previous` within the joint limits: the
+/// arm as one group, each finger as one (a fast finger does not slow the others).
+void limit_command_step(const Model& model, const SessionData& d, const Eigen::VectorXd& q_previous,
+                        Eigen::VectorXd& q, Eigen::VectorXd& qd) {
   const std::span<const JointLimit> limits = d.safety.limits;
   if (limits.size() != static_cast<std::size_t>(model.robot.dof_count())) return;
   const double dt = d.params.dt_s;
-  limit_group_step(limits, dt, model.hand.arm_dofs, phys.q_servo_previous, d.safety.previous_velocity_rad_s, phys.q_servo,
-                   phys.qd_target);
-  for (const FingerModel& f : model.hand.fingers)
-    limit_group_step(limits, dt, f.dofs, phys.q_servo_previous, d.safety.previous_velocity_rad_s, phys.q_servo,
-                     phys.qd_target);
-  phys.q_servo_previous = phys.q_servo;
+  const Eigen::VectorXd& v_previous = d.safety.previous_velocity_rad_s;
+  limit_group_step(limits, dt, model.hand.arm_dofs, q_previous, v_previous, q, qd);
+  for (const FingerModel& f : model.hand.fingers) limit_group_step(limits, dt, f.dofs, q_previous, v_previous, q, qd);
 }
 
 void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
@@ -82,12 +80,16 @@ void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
   for (int i = 0; i < model.finger_dof_count(); ++i)
     phys.q_target[model.hand.finger_dofs[static_cast<std::size_t>(i)]] = d.hand.theta_rad[i];
   phys.qd_target = (phys.q_target - phys.q_target_previous) / p.dt_s;
+  // The plan's step within the joint limits, before the force loop takes its share of it.
+  limit_command_step(model, d, phys.q_target_previous, phys.q_target, phys.qd_target);
   phys.q_target_previous = phys.q_target;
   gravity_torques(model, phys.measured_kin, Vec3(0, 0, -p.gravity_m_s2), phys.gravity_ff);
   phys.q_servo = phys.q_target;
   grip_force_control(model, p, d.tactile, phys.measured_kin, d.joint_position_measured_rad, d.grasp, phys.q_servo,
                      phys.qd_target, phys.gravity_ff);
-  limit_command_step(model, d, phys);
+  // And the servo command, from the one the safety layer passed last tick: the force loop's
+  // hand-over is gradual (grip.force_blend_s), so this binds rarely, but it binds.
+  limit_command_step(model, d, d.safety.previous_position_rad, phys.q_servo, phys.qd_target);
   command_driver(model, d, phys);
   compute_contacts(model, phys.true_kin, session_object(model, d), d.world_T_object_true, d.truth_contacts);
   d.palm_tracking_error_m =

@@ -34,7 +34,6 @@ struct PhysicsData {
   Eigen::VectorXd theta_before;        ///< scratch: measured fingers before the planner's step
   Pose prior_world_T_object;           ///< what is believed before the first camera frame
   Eigen::VectorXd q_servo;             ///< the servo's targets: q_target without the force-controlled directions
-  Eigen::VectorXd q_servo_previous;    ///< last tick's q_servo, as commanded (within the joint limits)
   std::unique_ptr<SimulationDriver> sim_driver;  ///< the world as a driver (unless on a robot)
 };
 

@@ -110,6 +110,8 @@ const std::array kSpecs = {
     ParamSpec{"grip.contact_force_N", &Params::grip_contact_force_N, "N", 0.0, 50.0,
               "force of a touching pad while not every pad touches yet"},
     ParamSpec{"grip.ramp_s", &Params::grip_ramp_s, "s", 0.0, 5.0, "the commanded force ramps in over this time after a touch"},
+    ParamSpec{"grip.force_blend_s", &Params::grip_force_blend_s, "s", 0.0, 1.0,
+              "a pressing pad's direction (J^T n) passes from the position servo to the force loop over this time, and back when it stops pressing: a touch that flickers from tick to tick does not make the servo command jump (0: at once)"},
     ParamSpec{"grip.force_max_factor", &Params::grip_force_max_factor, "1", 1.0, 10.0,
               "the commanded force stays below this times the set point"},
     ParamSpec{"grip.yield_gain_per_s", &Params::grip_yield_gain_per_s, "1/s", 0.0, 2000.0,

@@ -84,6 +84,7 @@ struct Params {
   double grip_force_gain = 5.0;          ///< 1/s: integral action of the force loop (commanded N per N of error, per s)
   double grip_contact_force_N = 0.3;     ///< force of a touching pad while not every pad touches yet
   double grip_ramp_s = 0.1;              ///< the commanded force ramps from 0 to the set point in this time after a touch
+  double grip_force_blend_s = 0.02;      ///< a pad's force-controlled direction passes from position to force control in this time
   double grip_force_max_factor = 2.5;    ///< the commanded force stays below this times the set point
   double grip_yield_gain_per_s = 0.0;   ///< held before a lift: the palm command goes towards where the arm is pushed (0: stiff)
   double grip_closing_speed_m_s = 0.03;  ///< how fast the closing fingers' distance target falls

@@ -160,12 +160,13 @@ TEST(UdpDriver, TheWatchdogTripsWhenTheRobotGoesSilentTheMotionStopsAndRecoveryW
   EXPECT_EQ(states, (std::vector<double>{static_cast<double>(SafetyState::Inactive), static_cast<double>(SafetyState::Active)}));
 }
 
-TEST(UdpDriver, AStaleStateTripsTheWatchdogAndLimitsClampAFastRobotCommand) {
+TEST(UdpDriver, AStaleStateTripsTheWatchdogAndTheLoopKeepsASlowRobotsVelocityLimits) {
   const int port = free_udp_port();
   FakeRobot robot(port);
   ASSERT_TRUE(robot.started());
   UdpSession s;
-  // A slow robot (10% of the URDF velocities): the planner's commands hit the velocity limit.
+  // A slow robot (10% of the URDF velocities): the plan's steps would pass its velocity limits
+  // (they did, before the control stage scaled them); the loop keeps within them itself.
   s.start(port, R"({"velocity_scale": 0.1, "watchdog_cycles": 10000, "max_state_age_s": 0.05, "count_missed_deadlines": false})");
   std::this_thread::sleep_for(800ms);
   robot.pause();
@@ -174,10 +175,10 @@ TEST(UdpDriver, AStaleStateTripsTheWatchdogAndLimitsClampAFastRobotCommand) {
   SessionData& d = s.runner->data_for_tests();
   EXPECT_EQ(d.safety.state, SafetyState::Fault);
   EXPECT_EQ(d.safety.fault, SafetyFault::StaleState);
-  EXPECT_GT(d.safety.limit_hits[static_cast<std::size_t>(LimitKind::Velocity)], 0);
+  EXPECT_EQ(d.safety.limit_hits[static_cast<std::size_t>(LimitKind::Velocity)], 0);
   bool limit_event = false;
   for (const Event& e : s.events()) limit_event = limit_event || e.type == EventType::LimitHit;
-  EXPECT_TRUE(limit_event);
+  EXPECT_FALSE(limit_event);
 }
 
 TEST(UdpDriver, NoControllerIsAClearConfigureError) {

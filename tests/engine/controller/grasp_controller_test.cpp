@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "engine/grasp/virtual_object.hpp"
@@ -172,13 +174,43 @@ TEST_F(Fixture, InTheHandThePalmHoldsItsPoseAndFollowsALeakyShareOfASteadyDrift)
   EXPECT_NEAR(command.translation_m.x() - palm_at_hold.x(), 0.01 / (1.0 + params.grip_follow_leak), 1e-6);
 }
 
-TEST_F(Fixture, TheGripLoopPressesTouchingPadsTowardsTheSetPointAndProjectsOutTheServoError) {
+/// The hand at its home posture, for the grip loop's tests.
+struct GripFixture : Fixture {
   KinematicsData kin;
-  resize_kinematics(model->robot, kin);
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(model->robot.dof_count());
-  for (std::size_t i = 0; i < model->hand.finger_dofs.size(); ++i) q[model->hand.finger_dofs[i]] = model->hand.home_finger_rad[i];
-  forward_kinematics(model->robot, model->world_T_robot_base, q, kin);
-  c.phase = GraspPhase::Held;
+  Eigen::VectorXd q;
+  void SetUp() override {
+    Fixture::SetUp();
+    resize_kinematics(model->robot, kin);
+    q = Eigen::VectorXd::Zero(model->robot.dof_count());
+    for (std::size_t i = 0; i < model->hand.finger_dofs.size(); ++i) q[model->hand.finger_dofs[i]] = model->hand.home_finger_rad[i];
+    forward_kinematics(model->robot, model->world_T_robot_base, q, kin);
+    c.phase = GraspPhase::Held;
+  }
+  /// The servo error (q_servo - q) along the last pad's J^T n, over |J^T n|.
+  double error_along_last_pad(const Eigen::VectorXd& q_servo) const {
+    const int k = model->pad_count() - 1;
+    Eigen::MatrixXd J(3, model->finger_dof_count());
+    pad_jacobian(*model, kin, k, J, 0);
+    const Eigen::VectorXd axis = J.transpose() * pad_normal_world(*model, kin, k);
+    double along = 0.0;
+    for (int i = 0; i < model->finger_dof_count(); ++i) {
+      const int dof = model->hand.finger_dofs[static_cast<std::size_t>(i)];
+      along += axis[i] * (q_servo[dof] - q[dof]);
+    }
+    return along / axis.norm();
+  }
+  /// One tick of the grip loop from a servo target 0.01 rad past q on every finger joint.
+  double tick_error_along(bool touching) {
+    const auto r = readings(model->pad_count(), touching, 0.0);
+    Eigen::VectorXd q_servo = q, qd = Eigen::VectorXd::Zero(q.size()), ff = Eigen::VectorXd::Zero(q.size());
+    for (int dof : model->hand.finger_dofs) q_servo[dof] += 0.01;
+    grip_force_control(*model, params, r, kin, q, c, q_servo, qd, ff);
+    return error_along_last_pad(q_servo);
+  }
+};
+
+TEST_F(GripFixture, TheGripLoopPressesTouchingPadsTowardsTheSetPointAndProjectsOutTheServoError) {
+  params.grip_force_blend_s = 0.0;  // the hand-over at once
   const auto r = readings(model->pad_count(), true, 0.0);  // touching, feeling no force yet
   Eigen::VectorXd q_servo = q, qd = Eigen::VectorXd::Zero(q.size()), ff = Eigen::VectorXd::Zero(q.size());
   for (std::size_t i = 0; i < model->hand.finger_dofs.size(); ++i) q_servo[model->hand.finger_dofs[i]] += 0.01;
@@ -188,17 +220,39 @@ TEST_F(Fixture, TheGripLoopPressesTouchingPadsTowardsTheSetPointAndProjectsOutTh
       << "at most one ramp step per tick";
   EXPECT_GT(ff.norm(), 0.0) << "J^T n f on the fingers";
   // Along each pad's J^T n the servo error is gone.
-  for (int k = 0; k < model->pad_count(); ++k) {
-    Eigen::MatrixXd J(3, model->finger_dof_count());
-    pad_jacobian(*model, kin, k, J, 0);
-    const Eigen::VectorXd axis = J.transpose() * pad_normal_world(*model, kin, k);
-    Eigen::VectorXd error(model->finger_dof_count());
-    for (int i = 0; i < model->finger_dof_count(); ++i)
-      error[i] = q_servo[model->hand.finger_dofs[static_cast<std::size_t>(i)]] - q[model->hand.finger_dofs[static_cast<std::size_t>(i)]];
-    if (axis.norm() > 1e-6 && k == model->pad_count() - 1) {
-      EXPECT_NEAR(axis.dot(error), 0.0, 1e-12) << "the last pad projected";
-    }
+  EXPECT_NEAR(error_along_last_pad(q_servo), 0.0, 1e-12) << "the last pad projected";
+}
+
+TEST_F(GripFixture, TheForceLoopTakesAPadsDirectionOverTheBlendTimeAndAFlickeringTouchKeepsPressing) {
+  params.grip_force_blend_s = 0.02;
+  params.grip_touch_debounce_s = 0.03;
+  const double untouched = tick_error_along(false);
+  ASSERT_GT(std::abs(untouched), 1e-4) << "the test needs a servo error along the pad's direction";
+  c.grip_force_command_N.setZero();
+  c.force_blend.setZero();
+  // The touch flickers on and off from tick to tick: the share of the error the force loop takes
+  // grows by dt / blend time each tick (no jump of the servo command), and never falls back.
+  double previous = untouched;
+  for (int tick = 0; tick < 20; ++tick) {
+    const double along = tick_error_along(tick % 2 == 0);
+    const double expected = untouched * (1.0 - std::min(1.0, (tick + 1) * params.dt_s / params.grip_force_blend_s));
+    EXPECT_NEAR(along, expected, 1e-9 * std::abs(untouched)) << "tick " << tick;
+    EXPECT_LE(std::abs(along), std::abs(previous) + 1e-15) << "tick " << tick;
+    previous = along;
   }
+  EXPECT_NEAR(previous, 0.0, 1e-12) << "after the blend time the force loop has the whole direction";
+  EXPECT_GT(c.grip_force_command_N.minCoeff(), 0.0) << "the flickering pads pressed all along";
+  // Let go for longer than the debounce: the pad stops pressing, its force falls, and the servo
+  // takes the direction back, again over the blend time.
+  int pressing_ticks = 0;
+  double along = tick_error_along(false);
+  for (; std::abs(along) < 1e-12 && pressing_ticks < 1000; ++pressing_ticks) along = tick_error_along(false);
+  EXPECT_NEAR((pressing_ticks + 1) * params.dt_s, params.grip_touch_debounce_s, 1.5 * params.dt_s)
+      << "a pad presses on for the debounce time after its last touch";
+  EXPECT_NEAR(along, untouched * params.dt_s / params.grip_force_blend_s, 1e-9 * std::abs(untouched));
+  const double force_N = c.grip_force_command_N.maxCoeff();
+  EXPECT_NEAR(tick_error_along(false), 2 * untouched * params.dt_s / params.grip_force_blend_s, 1e-9 * std::abs(untouched));
+  EXPECT_LT(c.grip_force_command_N.maxCoeff(), force_N) << "the force ramps out";
 }
 
 }  // namespace
