@@ -96,7 +96,7 @@ const std::array kSpecs = {
     ParamSpec{"world.friction", &Params::friction, "1", 0.0, 10.0, "Coulomb friction coefficient of contacts"},
     ParamSpec{"world.contact_erp", &Params::contact_erp, "1", 0.0, 1.0, "ODE error reduction of contacts"},
     ParamSpec{"world.contact_cfm", &Params::contact_cfm, "1", 0.0, 1.0, "ODE constraint force mixing (softness) of contacts"},
-    ParamSpec{"world.quickstep_iterations", &Params::quickstep_iterations, "1", 1, 500, "dWorldQuickStep iterations"},
+    ParamSpec{"world.quickstep_iterations", &Params::quickstep_iterations, "1", 1, 500, "dWorldQuickStep iterations: the friction of a held object converges with them (the default hand holding the 0.2 kg rock, three pads at 5 N and friction 1: it creeps in the hand 4.4 mm/s at 20, 1.5 at 40, 0.5 at 60)"},
     ParamSpec{"world.max_contacts_per_pair", &Params::max_contacts_per_pair, "1", 1, 16, "contact points per colliding geom pair"},
     ParamSpec{"control.arm_kp_per_effort", &Params::arm_kp_per_effort, "1/rad", 0.0, 1e3, "arm servo stiffness per N m of effort limit"},
     ParamSpec{"control.arm_kd_per_effort", &Params::arm_kd_per_effort, "s/rad", 0.0, 10.0, "arm servo damping per N m of effort limit"},

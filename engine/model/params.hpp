@@ -66,7 +66,7 @@ struct Params {
   double friction = 1.0;                 ///< Coulomb coefficient of every contact
   double contact_erp = 0.2;
   double contact_cfm = 1e-5;
-  double quickstep_iterations = 20;
+  double quickstep_iterations = 40;   ///< fewer let a held object creep in the hand (docs/benchmarks.md)
   double max_contacts_per_pair = 4;
 
   // Joint servos (PD on the commanded targets, torque clamped to the URDF effort limits).

@@ -174,6 +174,27 @@ TEST(PhysicsSession, LiftsEachObjectWithNearlyEverySeed) {
   }
 }
 
+// A held object stays where the hand holds it: the default hand carries the 0.2 kg rock (three
+// pads at 5 N, friction 1, several times the grip its weight needs) after the lift without
+// creeping. At 20 solver iterations (world.quickstep_iterations, the old default) the friction
+// had not converged and the rock crept 4.4 mm/s in the hand (seed 1, 3.0-5.5 s; seeds 1-3 ended
+// 1.0-1.7 cm off, and the lift failed 10 of 12); at 40 it creeps 1.5 mm/s.
+TEST(PhysicsSession, AHeldRockDoesNotCreepInTheHand) {
+  auto model = load_model(test::default_config());
+  int succeeded = 0;
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    const SessionSetup setup = make_setup(*model, "lift", model->defaults, model->object_index("rock"), seed, 6.0, true);
+    auto d = make_session(*model, setup, 6000);
+    run_to_end(*model, *d);
+    succeeded += grasp_report(*d).success ? 1 : 0;
+    const Recording& rec = d->recording;
+    const int drift = rec.column("in_hand_drift_m");
+    const double rate_m_s = (rec.at(5500, drift) - rec.at(3000, drift)) / 2.5;
+    EXPECT_LT(rate_m_s, 0.0025) << "seed " << seed << ": the rock creeps in the hand while it is carried";
+  }
+  EXPECT_GE(succeeded, 2);
+}
+
 // track: the drag spring pulls the held object along its circle and the compliant hold
 // (grip.yield_gain_per_s) goes along: every pad keeps touching and the object really travels.
 // Measured, seeds 1-4: sphere 4 and cylinder 3 succeed, and those runs travel 0.58-0.61 m of the
