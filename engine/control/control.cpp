@@ -132,35 +132,34 @@ Eigen::MatrixXd inverse_mass_matrix(const Model& model, const Eigen::VectorXd& q
   return mass_matrix.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
 }
 
+/// The largest eigenvalue of the group's symmetric matrix whose entry (a, b) is
+/// `entry(dofs[a], dofs[b])`.
+template <class Entry>
+double group_max_eigenvalue(const std::vector<int>& dofs, Entry entry) {
+  const auto n = static_cast<Eigen::Index>(dofs.size());
+  Eigen::MatrixXd c(n, n);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b) c(a, b) = entry(dofs[static_cast<size_t>(a)], dofs[static_cast<size_t>(b)]);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
+  return eig.eigenvalues().maxCoeff();
+}
+
 /// The largest eigenvalue of dt^e G^1/2 B G^1/2, B the group's block of M^-1 and G its gains
 /// (kp with e = 2, kd with e = 1): the explicit step's largest factor over the group's coupled
 /// modes. For one joint it is dt^e g / I, the per-joint bound's measure.
 double coupled_step_factor(const Eigen::MatrixXd& inverse, const std::vector<int>& dofs, const Eigen::VectorXd& gain,
                            double dt_power) {
-  const auto n = static_cast<Eigen::Index>(dofs.size());
-  Eigen::MatrixXd c(n, n);
-  for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = 0; b < n; ++b) {
-      const int da = dofs[static_cast<size_t>(a)], db = dofs[static_cast<size_t>(b)];
-      c(a, b) = dt_power * std::sqrt(gain[da] * gain[db]) * inverse(da, db);
-    }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
-  return eig.eigenvalues().maxCoeff();
+  return group_max_eigenvalue(
+      dofs, [&](int da, int db) { return dt_power * std::sqrt(gain[da] * gain[db]) * inverse(da, db); });
 }
 
 /// The largest eigenvalue of the group's block of M^-1 normalised to a unit diagonal
 /// (D^-1/2 B D^-1/2): 1 for joints that move independently, up to the group's size when they
 /// move one mode together.
 double group_coupling(const Eigen::MatrixXd& inverse, const std::vector<int>& dofs) {
-  const auto n = static_cast<Eigen::Index>(dofs.size());
-  Eigen::MatrixXd c(n, n);
-  for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = 0; b < n; ++b) {
-      const int da = dofs[static_cast<size_t>(a)], db = dofs[static_cast<size_t>(b)];
-      c(a, b) = inverse(da, db) / std::sqrt(inverse(da, da) * inverse(db, db));
-    }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
-  return std::max(1.0, eig.eigenvalues().maxCoeff());
+  return std::max(1.0, group_max_eigenvalue(dofs, [&](int da, int db) {
+                    return inverse(da, db) / std::sqrt(inverse(da, da) * inverse(db, db));
+                  }));
 }
 
 }  // namespace

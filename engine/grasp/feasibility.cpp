@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "engine/kinematics/kinematics.hpp"
+#include "engine/model/posture.hpp"
 
 namespace graspd::engine {
 namespace {
@@ -102,17 +103,6 @@ double arm_reach_m(const Model& model, const KinematicsData& kin) {
   return reach + (centre - last).norm();
 }
 
-Eigen::VectorXd home_posture(const Model& model) {
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.robot.dof_count());
-  for (int d = 0; d < model.robot.dof_count(); ++d) {
-    const JointModel& j = model.robot.joints[static_cast<std::size_t>(model.robot.dof_joints[static_cast<std::size_t>(d)])];
-    q[d] = std::clamp(0.0, j.lower_rad, j.upper_rad);
-  }
-  for (std::size_t i = 0; i < model.hand.arm_dofs.size(); ++i) q[model.hand.arm_dofs[i]] = model.hand.home_arm_rad[i];
-  for (std::size_t i = 0; i < model.hand.finger_dofs.size(); ++i) q[model.hand.finger_dofs[i]] = model.hand.home_finger_rad[i];
-  return q;
-}
-
 std::string cm(double m) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f cm", m * 100.0);
@@ -158,7 +148,7 @@ HandReach hand_reach(const Model& model, const Params& params) {
   r.pad_radius_min_m = std::numeric_limits<double>::infinity();
   for (const PadModel& p : model.hand.pads) r.pad_radius_min_m = std::min(r.pad_radius_min_m, p.radius_m);
   if (!std::isfinite(r.pad_radius_min_m)) r.pad_radius_min_m = 0.0;
-  forward_kinematics(model.robot, model.world_T_robot_base, home_posture(model), kin);
+  forward_kinematics(model.robot, model.world_T_robot_base, home_joint_positions_rad(model), kin);
   for (int k = 0; k < model.pad_count(); ++k) r.grip_force_max_N += pad_force_N(model, params, kin, k);
   r.arm_reach_m = arm_reach_m(model, kin);
   return r;
@@ -179,7 +169,7 @@ GraspFeasibility grasp_feasibility(const Model& model, const Params& params, int
   if (!model.hand.arm_joints.empty()) {
     KinematicsData kin;
     resize_kinematics(model.robot, kin);
-    forward_kinematics(model.robot, model.world_T_robot_base, home_posture(model), kin);
+    forward_kinematics(model.robot, model.world_T_robot_base, home_joint_positions_rad(model), kin);
     f.object_distance_m =
         (world_T_object.translation_m - kin.joint_origin_world_m[static_cast<std::size_t>(model.hand.arm_joints.front())]).norm();
   }

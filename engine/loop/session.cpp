@@ -129,8 +129,6 @@ void reset_physics(const Model& model, SessionData& d) {
   d.vision_rejected = 0;
 }
 
-/// Starts the session from its setup at session time `start_s` (0, or the time of a fault's
-/// reset: the approach's clock and the driver's stamps start there, not at 0).
 /// A physical session's feasibility: an object the hand cannot grasp is refused (an event with
 /// the figures; the reason in SessionData::feasibility and the summary) and not attempted.
 void judge_feasibility(const Model& model, SessionData& d) {
@@ -142,6 +140,8 @@ void judge_feasibility(const Model& model, SessionData& d) {
             Vec3(f.object_height_m, f.weight_N, f.hold_capacity_N));
 }
 
+/// Starts the session from its setup at session time `start_s` (0, or the time of a fault's
+/// reset: the approach's clock and the driver's stamps start there, not at 0).
 void apply_setup(const Model& model, SessionData& d, double start_s = 0.0) {
   const SessionSetup& s = d.setup;
   d.params = s.params;

@@ -10,6 +10,7 @@
 #include "engine/math/se3.hpp"
 #include "engine/model/model.hpp"
 #include "engine/model/params.hpp"
+#include "engine/model/posture.hpp"  // home_joint_positions_rad: where reset starts the robot
 #include "engine/sensors/pad_contact.hpp"  // PadContactReading, shared with the tactile model
 
 namespace graspd::engine {
@@ -115,8 +116,5 @@ ObjectLoss object_lost(const Model& model, int object, const Pose& world_T_objec
 /// "below_table", "outside_workspace" (or "none"): for events and summaries.
 const char* object_loss_name(ObjectLoss loss);
 
-/// The home posture of the robot: every dof, from HandModel::home_arm_rad and home_finger_rad
-/// (others at 0 clamped into their limits).
-Eigen::VectorXd home_joint_positions_rad(const Model& model);
 
 }  // namespace graspd::engine
