@@ -116,5 +116,4 @@ ObjectLoss object_lost(const Model& model, int object, const Pose& world_T_objec
 /// "below_table", "outside_workspace" (or "none"): for events and summaries.
 const char* object_loss_name(ObjectLoss loss);
 
-
 }  // namespace graspd::engine
