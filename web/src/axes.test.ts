@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { rangeWithMinSpan, tickLabels } from './axes';
+import { LOG_AXIS_MIN, logRangeWithFloor, rangeWithMinSpan, tickLabels } from './axes';
 
 describe('plot axes', () => {
   it('tick labels carry the decimals their spacing needs', () => {
@@ -17,5 +17,22 @@ describe('plot axes', () => {
     expect(wide[0]).toBeCloseTo(-0.5);
     expect(wide[1]).toBeCloseTo(10.5);
     expect(r(null, null, null)).toEqual([-1, 1]);
+  });
+
+  it('a log range spans whole decades and never goes below the floor', () => {
+    const r = logRangeWithFloor();
+    expect(r(null, 2e-3, 5)).toEqual([1e-3, 10]);
+    expect(r(null, 1e-2, 1)).toEqual([1e-2, 1]);
+    expect(r(null, 3, 3)).toEqual([1, 10]);
+    // a converged eps_contact: the axis stops at the floor
+    expect(r(null, 8.7e-25, 1.6e-18)).toEqual([LOG_AXIS_MIN, 1e-17]);
+    expect(r(null, 5e-324, 1e-300)).toEqual([LOG_AXIS_MIN, 1e-19]);
+    expect(r(null, null, null)).toEqual([null, null]);
+    for (let e = -30; e <= 20; ++e) {
+      const [lo, hi] = r(null, 3 * 10 ** e, 7 * 10 ** (e + 2)) as [number, number];
+      expect(lo).toBeGreaterThanOrEqual(LOG_AXIS_MIN);
+      expect(Number.isInteger(Math.log10(lo)) && Number.isInteger(Math.log10(hi))).toBe(true);
+      expect(hi).toBeGreaterThan(lo);
+    }
   });
 });

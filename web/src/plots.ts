@@ -11,7 +11,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { armJointValues, armJoints } from './kinematics';
-import { rangeWithMinSpan, tickLabels } from './axes';
+import { logRangeWithFloor, rangeWithMinSpan, tickLabels } from './axes';
 import { RollingBuffer } from './plotbuffer';
 import { recordingColumnOf, type Hello, type SceneJoint, type Telemetry, type Timing } from './protocol';
 
@@ -338,7 +338,7 @@ export function plotOptions(spec: PlotSpec, width: number, timeLabel = true): uP
     legend: { show: true, live: true },
     scales: {
       x: { time: false },
-      y: spec.log ? { distr: 3, log: 10 } : spec.minSpan ? { range: rangeWithMinSpan(spec.minSpan) } : { auto: true },
+      y: spec.log ? { distr: 3, log: 10, range: logRangeWithFloor() } : spec.minSpan ? { range: rangeWithMinSpan(spec.minSpan) } : { auto: true },
       ...(right.size ? { r: { range: rangeWithMinSpan(2) } } : {}),
     },
     axes: [
