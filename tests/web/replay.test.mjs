@@ -103,6 +103,9 @@ test('replay: scrub to the push, the drawn object matches the recording, plots f
     }
 
     // 0.5 s before the push by the track (a click on it), then the frame there matches the recording too.
+    // The viewport changed just above: the layout (the plot column's width, so the track's) settles
+    // in the frames after it, so the track is measured after two of them.
+    await page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
     const r = await g(page, () => window.graspd.replay.range());
     const track = await page.locator('#tl-track').boundingBox();
     const tClick = push.t_s - 0.5;
