@@ -1,5 +1,7 @@
 #include "engine/grasp/evaluation.hpp"
 
+#include "engine/grasp/wrench_margin.hpp"
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -176,6 +178,20 @@ void grip_terms(const Params& p, const ContactState& c, const Vec3& origin_m, do
   partials->palm_normal = -2.0 * p.grip_balance_weight / (m_c * m_c) * sum.dot(axis) * across;
 }
 
+/// The wrench-margin term, weight * exp(-margin / scale), with its partials (docs/grasp-math.md 5b).
+void margin_term(const Params& p, const ContactState& c, const Pose& world_T_object, double rho_m, Evaluation& e,
+                 EvaluationPartials* partials) {
+  if (p.weight_margin <= 0.0) return;
+  const MarginModel cones{p.eval_friction, p.eval_torsion_m, p.margin_softness};
+  const double scale = p.margin_scale;
+  // The term's value is needed for d term / d margin before the partials: compute the margin first.
+  e.wrench_margin = wrench_margin(c, world_T_object, rho_m, cones).margin;
+  e.margin = p.weight_margin * std::exp(-e.wrench_margin / scale);
+  if (partials == nullptr) return;
+  const MarginPartials into{&partials->object_normal, &partials->object_point, -e.margin / scale};
+  wrench_margin(c, world_T_object, rho_m, cones, &into);
+}
+
 void clear_partials(EvaluationPartials& p) {
   p.object_normal.setZero();
   p.object_point.setZero();
@@ -283,8 +299,9 @@ Evaluation evaluate(const Model& model, const Params& params, const ContactState
 
   barriers(model, p, contacts, theta_rad, e, partials);
   grip_terms(p, contacts, origin, rho, ws, e, partials);
+  margin_term(p, contacts, world_T_object, rho, e, partials);
   e.grasp = quality - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance +
-            e.equilibrium;
+            e.equilibrium + e.margin;
   e.contact = contact_evaluation(contacts.distance_m, p.contact_weight);
   if (partials != nullptr) {
     contact_gram_partials(contacts, origin, rho, p.eval_friction, p.eval_torsion_m, DW, *partials);

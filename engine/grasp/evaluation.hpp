@@ -24,6 +24,8 @@ struct Evaluation {
   double grip_balance = 0;  ///< |sum of n_k across the palm normal|^2 / m_c^2, weighted
   double equilibrium = 0;   ///< eval.weight_equilibrium * net_wrench_residual^2
   double net_wrench_residual = 0;  ///< min ||W f|| over f >= 0, sum f = 1 (frictionless contact wrenches)
+  double wrench_margin = 0;  ///< smooth smallest support of the friction cones' wrench hull (wrench_margin.hpp)
+  double margin = 0;         ///< eval.weight_margin * exp(-wrench_margin / eval.margin_scale)
   int wrench_rank = 0;      ///< eigenvalues of the contact map's Gram matrix inside its informative subspace
   double floor = 0;     ///< the lower bound subtracted so that eps_grasp reaches 0 at the optimum
   double grasp = 0;     ///< eps_grasp

@@ -19,6 +19,7 @@ constexpr std::array kPaper = {
     ProfileEntry{"eval.torsion_m", 0.0, "point contacts"},
     ProfileEntry{"eval.rank_tolerance", 0.0, "every eigenvalue counts, as in the reconstruction of the paper's measures"},
     ProfileEntry{"eval.weight_equilibrium", 0.0, "eps_grasp is the linear sum of the eight functions, Eqn (18)"},
+    ProfileEntry{"eval.weight_margin", 0.0, "eps_grasp is the linear sum of the eight functions, Eqn (18)"},
     ProfileEntry{"planner.pad_alignment_weight", 0.0, "not in Eqn (18)"},
     ProfileEntry{"planner.grip_balance_weight", 0.0, "not in Eqn (18)"},
     ProfileEntry{"planner.joint_limit_weight", 0.0, "not in Eqn (18)"},

@@ -70,6 +70,8 @@ const std::array kGroups = {
   ColumnGroup{"grip_balance", ColumnRepeat::One, "1", "grip-balance term of eps_grasp", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.grip_balance; }, {"eps", "grip_balance"}},
   ColumnGroup{"equilibrium", ColumnRepeat::One, "1", "equilibrium term of eps_grasp (eval.weight_equilibrium * residual^2)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.equilibrium; }, {"eps", "equilibrium"}},
   ColumnGroup{"net_wrench_residual", ColumnRepeat::One, "1", "min |W f| over f >= 0, sum f = 1: 0 when the pads balance without friction (docs/grasp-math.md)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.net_wrench_residual; }, {"eps", "net_wrench_residual"}},
+  ColumnGroup{"wrench_margin", ColumnRepeat::One, "1", "smallest support of the friction cones' wrench hull over 72 directions, soft (a smooth Ferrari-Canny epsilon; negative: no force closure)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.wrench_margin; }, {"eps", "wrench_margin"}},
+  ColumnGroup{"margin", ColumnRepeat::One, "1", "wrench-margin term of eps_grasp (eval.weight_margin * exp(-wrench_margin / eval.margin_scale))", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.margin; }, {"eps", "margin"}},
   ColumnGroup{"wrench_rank", ColumnRepeat::One, "1", "dimension of the wrench space the contacts span (the contact map's informative eigenvalues)", [](M, D d, std::span<double> out) { out[0] = d.planner.evaluation.wrench_rank; }},
   ColumnGroup{"phase", ColumnRepeat::One, "enum", "grasp phase: 0 approach, 1 closing, 2 held, 3 lifting, 4 carrying",
               [](M, D d, std::span<double> out) { out[0] = static_cast<double>(d.grasp.phase); }},

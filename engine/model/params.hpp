@@ -47,7 +47,10 @@ struct Params {
   double eval_friction = 0.5;            ///< mu of the contact map's friction cones (0: frictionless W)
   double eval_torsion_m = 0.001;         ///< soft-finger torsion of the contact map (moment per newton)
   double eval_rank_tolerance = 1e-9;     ///< eigenvalues below this times the largest lie outside the span
-  double weight_equilibrium = 10.0;      ///< weight of the net-wrench residual^2 in eps_grasp
+  double weight_equilibrium = 1000.0;    ///< weight of the net-wrench residual^2 in eps_grasp
+  double weight_margin = 5.0;            ///< weight of exp(-wrench margin / margin_scale) in eps_grasp
+  double margin_scale = 0.1;             ///< wrench margin (dimensionless) over which that term falls by e
+  double margin_softness = 0.01;         ///< temperature of the margin's soft minimum over directions
   double analytic_gradient = 1.0;        ///< 1: the analytic gradient of eps_grasp; 0: central differences
   double surface_jacobian_step_m = 1e-6; ///< step of the nearest-point differences of the analytic gradient
 

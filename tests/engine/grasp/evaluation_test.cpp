@@ -6,6 +6,7 @@
 #include <random>
 
 #include "engine/grasp/planner.hpp"
+#include "engine/grasp/wrench_margin.hpp"
 #include "support/test_support.hpp"
 
 namespace graspd::engine {
@@ -109,8 +110,12 @@ void check_against_definitions(const Model& m, int trials, unsigned seed, const 
                          p.weight_active_1 / (r.a1 + p.eval_delta) + p.weight_active_2 / r.a2;
       const double residual = net_wrench_residual(data.contacts, s.world_T_object.translation_m, object.rho_m);
       EXPECT_NEAR(e.net_wrench_residual, residual, 1e-12);
+      const double margin =
+          wrench_margin(data.contacts, s.world_T_object, object.rho_m, {p.eval_friction, p.eval_torsion_m, p.margin_softness})
+              .margin;
+      EXPECT_NEAR(e.wrench_margin, margin, 1e-12);
       EXPECT_NEAR(e.grasp, sum - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance +
-                               p.weight_equilibrium * residual * residual,
+                               p.weight_equilibrium * residual * residual + p.weight_margin * std::exp(-margin / p.margin_scale),
                   1e-9 * (1 + std::abs(sum)));
       // The floor is a lower bound: the quality part never goes below zero.
       EXPECT_GE(sum - e.floor, -1e-12);

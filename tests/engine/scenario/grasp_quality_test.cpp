@@ -101,7 +101,7 @@ TEST(PaperProfile, Fig12AndLiftRunWithEveryDepartureOff) {
     EXPECT_FALSE(session->planner.null_space_scaled) << scenario;
     // eps_grasp is the sum of Eqn (18): no term of graspd's.
     const Evaluation& e = session->planner.evaluation;
-    EXPECT_EQ(e.equilibrium + e.pad_alignment + e.grip_balance + e.joint_limit_barrier + e.self_collision_barrier, 0.0)
+    EXPECT_EQ(e.equilibrium + e.margin + e.pad_alignment + e.grip_balance + e.joint_limit_barrier + e.self_collision_barrier, 0.0)
         << scenario;
   }
 }

@@ -1,0 +1,120 @@
+// The wrench margin (engine/grasp/wrench_margin.hpp) against closed forms, against the exact
+// Ferrari-Canny epsilon it bounds, and its partials against central differences.
+#include "engine/grasp/wrench_margin.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "engine/grasp/quality.hpp"
+
+namespace graspd::engine {
+namespace {
+
+ContactState on_unit_sphere(const std::vector<Vec3>& directions) {
+  ContactState c;
+  const auto m = static_cast<Eigen::Index>(directions.size());
+  c.object_point_world_m.resize(3, m);
+  c.object_normal_world.resize(3, m);
+  c.pad_point_world_m.resize(3, m);
+  c.pad_normal_world.resize(3, m);
+  c.distance_m.setZero(m);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const Vec3 n = directions[static_cast<size_t>(k)].normalized();
+    c.object_point_world_m.col(k) = n;
+    c.object_normal_world.col(k) = n;
+    c.pad_point_world_m.col(k) = n;
+    c.pad_normal_world.col(k) = -n;
+  }
+  return c;
+}
+
+std::vector<Vec3> equator(int n) {
+  std::vector<Vec3> d;
+  for (int k = 0; k < n; ++k) d.emplace_back(std::cos(2 * M_PI * k / n), std::sin(2 * M_PI * k / n), 0.0);
+  return d;
+}
+
+TEST(WrenchMargin, AnAntipodalPinchHoldsAMomentAboutItsAxisOnlyByTorsion) {
+  // Two opposed contacts on the x axis: a moment about x meets lever arms along x (no moment from
+  // the cones) and only the torsion g = torsion / rho; every other direction holds more.
+  const ContactState c = on_unit_sphere({Vec3::UnitX(), -Vec3::UnitX()});
+  EXPECT_NEAR(wrench_margin(c, Pose::identity(), 1.0, {0.5, 0.02, 0.01}).hard_min, 0.02, 1e-5);
+  EXPECT_NEAR(wrench_margin(c, Pose::identity(), 2.0, {0.5, 0.02, 0.01}).hard_min, 0.01, 1e-5) << "torques over rho";
+  EXPECT_NEAR(wrench_margin(c, Pose::identity(), 1.0, {0.5, 0.0, 0.01}).hard_min, 0.0, 1e-5) << "point contacts";
+}
+
+TEST(WrenchMargin, ThreeContactsAt120DegreesHoldMuSin120AgainstTheirWeakestMoment) {
+  // Contacts on the equator at 0, 120, 240 degrees: the moment about x is held by the tangential
+  // forces of the contacts at 120 and 240 degrees, lever arm sin(120) each: mu sqrt(3)/2.
+  const double mu = 0.5;
+  const WrenchMargin m = wrench_margin(on_unit_sphere(equator(3)), Pose::identity(), 1.0, {mu, 0.0, 0.01});
+  EXPECT_NEAR(m.hard_min, mu * std::sqrt(3.0) / 2.0, 1e-6);
+  EXPECT_LT(m.margin, m.hard_min);
+  EXPECT_GT(m.margin, m.hard_min - 0.01 * std::log(72.0));
+}
+
+TEST(WrenchMargin, OneContactCannotHoldThePullAwayFromIt) {
+  // A single contact on top pushes down only: the support along its outward normal is -1.
+  const WrenchMargin m = wrench_margin(on_unit_sphere({Vec3::UnitZ()}), Pose::identity(), 1.0, {0.5, 0.0, 0.01});
+  EXPECT_NEAR(m.hard_min, -1.0, 1e-6);
+}
+
+TEST(WrenchMargin, BoundsTheFerrariCannyEpsilonFromAboveAndTurnsWithTheObject) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss;
+  const FrictionModel fine{0.5, 32, 0.0, false};  // a 32-edge pyramid lies inside the circular cone
+  int closures = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    std::vector<Vec3> d;
+    for (int k = 0; k < 3 + trial % 3; ++k) d.emplace_back(gauss(rng), gauss(rng), gauss(rng));
+    const ContactState c = on_unit_sphere(d);
+    const WrenchMargin m = wrench_margin(c, Pose::identity(), 1.0, {0.5, 0.0, 0.01});
+    const GraspQuality q = grasp_quality(c, Vec3::Zero(), 1.0, fine);
+    if (q.force_closure) {
+      EXPECT_GE(m.hard_min, q.epsilon_l1 - 1e-9) << "trial " << trial;
+      ++closures;
+    }
+    // The directions are the object's: turning the object and its contacts together changes nothing.
+    Pose turned;
+    turned.rotation = Eigen::AngleAxisd(0.3 + trial, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+    turned.translation_m = Vec3(0.4, -0.1, 0.7);
+    ContactState moved = c;
+    for (Eigen::Index k = 0; k < c.distance_m.size(); ++k) {
+      moved.object_point_world_m.col(k) = turned * c.object_point_world_m.col(k);
+      moved.object_normal_world.col(k) = turned.rotation * c.object_normal_world.col(k);
+    }
+    EXPECT_NEAR(wrench_margin(moved, turned, 1.0, {0.5, 0.0, 0.01}).margin, m.margin, 1e-12);
+  }
+  EXPECT_GE(closures, 8) << "the bound was checked on enough force-closure grasps";
+}
+
+TEST(WrenchMargin, PartialsMatchCentralDifferences) {
+  const ContactState base = on_unit_sphere({Vec3(1, 0.2, 0.1), Vec3(-0.6, 0.8, -0.2), Vec3(-0.5, -0.9, 0.3)});
+  Pose pose;
+  pose.translation_m = Vec3(0.05, -0.02, 0.01);
+  const MarginModel cones{0.5, 0.003, 0.02};
+  const double rho = 0.8;
+  Eigen::Matrix3Xd d_normal = Eigen::Matrix3Xd::Zero(3, 3), d_point = Eigen::Matrix3Xd::Zero(3, 3);
+  const MarginPartials into{&d_normal, &d_point, 1.0};
+  wrench_margin(base, pose, rho, cones, &into);
+  const double h = 1e-6;
+  for (Eigen::Index k = 0; k < 3; ++k)
+    for (int i = 0; i < 3; ++i) {
+      ContactState plus = base, minus = base;
+      plus.object_normal_world(i, k) += h;
+      minus.object_normal_world(i, k) -= h;
+      const double dn = (wrench_margin(plus, pose, rho, cones).margin - wrench_margin(minus, pose, rho, cones).margin) / (2 * h);
+      EXPECT_NEAR(d_normal(i, k), dn, 1e-6 * std::max(1.0, std::abs(dn))) << "n " << k << " " << i;
+      plus = base;
+      minus = base;
+      plus.object_point_world_m(i, k) += h;
+      minus.object_point_world_m(i, k) -= h;
+      const double dp = (wrench_margin(plus, pose, rho, cones).margin - wrench_margin(minus, pose, rho, cones).margin) / (2 * h);
+      EXPECT_NEAR(d_point(i, k), dp, 1e-6 * std::max(1.0, std::abs(dp))) << "o " << k << " " << i;
+    }
+}
+
+}  // namespace
+}  // namespace graspd::engine
