@@ -179,17 +179,17 @@ void grip_terms(const Params& p, const ContactState& c, const Vec3& origin_m, do
 }
 
 /// The wrench-margin term, weight * exp(-margin / scale), with its partials (docs/grasp-math.md 5b).
-void margin_term(const Params& p, const ContactState& c, const Pose& world_T_object, double rho_m, Evaluation& e,
-                 EvaluationPartials* partials) {
+void margin_term(const Params& p, const ContactState& c, const Pose& world_T_object, double rho_m,
+                 const Vec6& tracked_object, Evaluation& e, EvaluationPartials* partials) {
   if (p.weight_margin <= 0.0) return;
   const MarginModel cones{p.eval_friction, p.eval_torsion_m, p.margin_softness};
   const double scale = p.margin_scale;
   // The term's value is needed for d term / d margin before the partials: compute the margin first.
-  e.wrench_margin = wrench_margin(c, world_T_object, rho_m, cones).margin;
+  e.wrench_margin = wrench_margin(c, world_T_object, rho_m, cones, tracked_object).margin;
   e.margin = p.weight_margin * std::exp(-e.wrench_margin / scale);
   if (partials == nullptr) return;
   const MarginPartials into{&partials->object_normal, &partials->object_point, -e.margin / scale};
-  wrench_margin(c, world_T_object, rho_m, cones, &into);
+  wrench_margin(c, world_T_object, rho_m, cones, tracked_object, &into);
 }
 
 void clear_partials(EvaluationPartials& p) {
@@ -299,7 +299,7 @@ Evaluation evaluate(const Model& model, const Params& params, const ContactState
 
   barriers(model, p, contacts, theta_rad, e, partials);
   grip_terms(p, contacts, origin, rho, ws, e, partials);
-  margin_term(p, contacts, world_T_object, rho, e, partials);
+  margin_term(p, contacts, world_T_object, rho, ws.margin_direction_object, e, partials);
   e.grasp = quality - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance +
             e.equilibrium + e.margin;
   e.contact = contact_evaluation(contacts.distance_m, p.contact_weight);

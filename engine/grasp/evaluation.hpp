@@ -61,6 +61,9 @@ struct EvaluationWorkspace {
   Eigen::SelfAdjointEigenSolver<GramK> eig_K;
   WrenchColumns normal_wrench;     ///< frictionless contact wrenches (equilibrium)
   SimplexWeights equilibrium_weights;
+  /// The wrench margin's tracked direction of least support (object frame; zero until the
+  /// planner tracks it): per-session state the planner moves each tick, a constant in `evaluate`.
+  Vec6 margin_direction_object = Vec6::Zero();
   Eigen::MatrixXd grad_K;          ///< scratch: d eps / d K
   EvaluationPartials partials;
 };

@@ -1,5 +1,7 @@
 #include "engine/grasp/planner.hpp"
 
+#include "engine/grasp/wrench_margin.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -615,6 +617,10 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   const bool null_space = params.gamma_g > 0.0 && data.null_space;
   const bool analytic = null_space && params.analytic_gradient > 0.5;
   evaluate_and_factor(model, params, object, world_T_object, q, analytic, data);
+  if (params.weight_margin > 0.0)  // for the next tick's evaluations (a constant within this one's)
+    track_margin_direction(data.contacts, world_T_object, object.rho_m,
+                           {params.eval_friction, params.eval_torsion_m, params.margin_softness},
+                           static_cast<int>(params.margin_track_steps), data.eval_ws.margin_direction_object);
   contact_term(params, data);
   null_space_term(model, params, object, world_T_object, q, null_space, analytic, data);
   data.step = (data.contact_step + data.null_step) * params.dt_s;  // beta = dt

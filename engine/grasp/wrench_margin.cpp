@@ -8,12 +8,13 @@
 namespace graspd::engine {
 namespace {
 
-constexpr int kDirections = 72;
+constexpr int kFixedDirections = 72;
+constexpr int kDirections = kFixedDirections + 1;  // and the tracked one, last
 using Direction = std::array<double, 6>;
 
 /// The 12 signed unit axes of (force, moment) and the 60 signed unit diagonals of two axes.
-constexpr std::array<Direction, kDirections> make_directions() {
-  std::array<Direction, kDirections> u{};
+constexpr std::array<Direction, kFixedDirections> make_directions() {
+  std::array<Direction, kFixedDirections> u{};
   int n = 0;
   for (int i = 0; i < 6; ++i)
     for (double s : {1.0, -1.0}) {
@@ -31,88 +32,147 @@ constexpr std::array<Direction, kDirections> make_directions() {
         }
   return u;
 }
-constexpr std::array<Direction, kDirections> kObjectDirections = make_directions();
+constexpr std::array<Direction, kFixedDirections> kObjectDirections = make_directions();
 
-/// Contact k: outward normal, lever arm over rho (world frame).
-struct LeverContact {
-  Vec3 n, r;
+constexpr double kSmoothing2 = 1e-12;     // squared: keeps |v_t| and |n.ut| differentiable at 0
+constexpr double kNegligibleExponent = 40.0;  // exp(-40): a term this far from the extremum adds nothing
+
+/// A wrench direction in the world frame: force part, moment part.
+struct WorldDirection {
+  Vec3 f, t;
 };
 
-/// The support of one cone (unit normal force) in direction (uf, ut): -n.v + mu |v_t| + g |n.ut|
-/// with v = uf + ut x r, and its partials by n and r. The norms are smoothed by `eps2`.
+WorldDirection to_world(const Mat3& R, const Vec6& u_object) {
+  return {R * u_object.head<3>(), R * u_object.tail<3>()};
+}
+
+/// The support of one cone (unit normal force) in direction u: -n.v + mu |v_t| + g |n.ut| with
+/// v = uf + ut x r, and its partials by n, r and u.
 struct ConeSupport {
   double h;
-  Vec3 dn, dr;
+  Vec3 dn, dr, duf, dut;
 };
-ConeSupport cone_support(const LeverContact& c, const Vec3& uf, const Vec3& ut, double mu, double g, double eps2) {
-  const Vec3 v = uf + ut.cross(c.r);
-  const double a = c.n.dot(v);
-  const double s = std::sqrt(std::max(v.squaredNorm() - a * a, 0.0) + eps2);
-  const double b = c.n.dot(ut);
-  const double abs_b = std::sqrt(b * b + eps2);
+ConeSupport cone_support(const Vec3& n, const Vec3& r, const WorldDirection& u, double mu, double g) {
+  const Vec3 v = u.f + u.t.cross(r);
+  const double a = n.dot(v);
+  const double s = std::sqrt(std::max(v.squaredNorm() - a * a, 0.0) + kSmoothing2);
+  const double b = n.dot(u.t);
+  const double abs_b = std::sqrt(b * b + kSmoothing2);
   ConeSupport out;
   out.h = -a + mu * s + g * abs_b;
-  out.dn = -v * (1.0 + mu * a / s) + (g * b / abs_b) * ut;
-  const Vec3 dv = -c.n + mu * (v - a * c.n) / s;
-  out.dr = dv.cross(ut);  // d(dv . (ut x r)) / dr = dv x ut
+  out.dn = -v * (1.0 + mu * a / s) + (g * b / abs_b) * u.t;
+  const Vec3 dv = -n + mu * (v - a * n) / s;
+  out.dr = dv.cross(u.t);  // d(dv . (ut x r)) / dr = dv x ut
+  out.duf = dv;
+  out.dut = r.cross(dv) + (g * b / abs_b) * n;
   return out;
+}
+
+/// The hull's support in u: a soft maximum (temperature tau) of the contacts' cone supports.
+/// With `partials`, adds scale * d/dn_k, d/do_k; with `du`, the gradient by u (world).
+struct SupportContext {
+  const ContactState& c;
+  const Pose& pose;
+  double rho, mu, g, tau;
+  Vec3 lever(Eigen::Index k) const { return (c.object_point_world_m.col(k) - pose.translation_m) / rho; }
+};
+double support(const SupportContext& x, const WorldDirection& u, const MarginPartials* partials = nullptr,
+               double scale = 0.0, Vec6* du = nullptr) {
+  const Eigen::Index m_c = x.c.distance_m.size();
+  double top = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < m_c; ++k)
+    top = std::max(top, cone_support(x.c.object_normal_world.col(k), x.lever(k), u, x.mu, x.g).h);
+  double z = 0.0;
+  for (Eigen::Index k = 0; k < m_c; ++k) {
+    const double h = cone_support(x.c.object_normal_world.col(k), x.lever(k), u, x.mu, x.g).h;
+    if ((top - h) / x.tau < kNegligibleExponent) z += std::exp((h - top) / x.tau);
+  }
+  if (partials != nullptr || du != nullptr) {
+    if (du != nullptr) du->setZero();
+    for (Eigen::Index k = 0; k < m_c; ++k) {
+      const ConeSupport s = cone_support(x.c.object_normal_world.col(k), x.lever(k), u, x.mu, x.g);
+      if ((top - s.h) / x.tau >= kNegligibleExponent) continue;
+      const double w = std::exp((s.h - top) / x.tau) / z;
+      if (partials != nullptr) {
+        partials->object_normal->col(k) += scale * w * s.dn;
+        partials->object_point->col(k) += scale * w * s.dr / x.rho;
+      }
+      if (du != nullptr) *du += w * (Vec6() << s.duf, s.dut).finished();
+    }
+  }
+  return top + x.tau * std::log(z);
+}
+
+Vec6 fixed_direction(int d) {
+  const Direction& u = kObjectDirections[static_cast<size_t>(d)];
+  return (Vec6() << u[0], u[1], u[2], u[3], u[4], u[5]).finished();
 }
 
 }  // namespace
 
 WrenchMargin wrench_margin(const ContactState& contacts, const Pose& world_T_object, double rho_m,
-                           const MarginModel& model, const MarginPartials* partials) {
-  const Eigen::Index m_c = contacts.distance_m.size();
+                           const MarginModel& model, const Vec6& tracked_object, const MarginPartials* partials) {
   WrenchMargin out;
-  if (m_c == 0) return out;
-  const Mat3& R = world_T_object.rotation;
-  const double g = model.torsion_m / rho_m;
-  constexpr double kSmoothing2 = 1e-12;  // squared: keeps |v_t| and |n.ut| differentiable at 0
-  std::array<double, kDirections> support{};
-  std::array<int, kDirections> arg{};
-  // Hard maximum over the contacts (the hull of the union), then the soft minimum over directions.
-  auto lever = [&](Eigen::Index k) {
-    return LeverContact{contacts.object_normal_world.col(k),
-                        (contacts.object_point_world_m.col(k) - world_T_object.translation_m) / rho_m};
-  };
-  auto world_direction = [&](int d, Vec3& uf, Vec3& ut) {
-    const Direction& u = kObjectDirections[static_cast<size_t>(d)];
-    uf = R * Vec3(u[0], u[1], u[2]);
-    ut = R * Vec3(u[3], u[4], u[5]);
-  };
-  double lowest = std::numeric_limits<double>::infinity();
-  for (int d = 0; d < kDirections; ++d) {
-    Vec3 uf, ut;
-    world_direction(d, uf, ut);
-    support[static_cast<size_t>(d)] = -std::numeric_limits<double>::infinity();
-    for (Eigen::Index k = 0; k < m_c; ++k) {
-      const double h = cone_support(lever(k), uf, ut, model.mu, g, kSmoothing2).h;
-      if (h > support[static_cast<size_t>(d)]) {
-        support[static_cast<size_t>(d)] = h;
-        arg[static_cast<size_t>(d)] = static_cast<int>(k);
-      }
-    }
-    lowest = std::min(lowest, support[static_cast<size_t>(d)]);
-  }
+  if (contacts.distance_m.size() == 0) return out;
   const double tau = std::max(model.softness, 1e-9);
+  const SupportContext x{contacts, world_T_object, rho_m, model.mu, model.torsion_m / rho_m, tau};
+  const Mat3& R = world_T_object.rotation;
+  const int count = tracked_object.squaredNorm() > 0.0 ? kDirections : kFixedDirections;
+  auto direction = [&](int d) { return to_world(R, d < kFixedDirections ? fixed_direction(d) : tracked_object); };
+  std::array<double, kDirections> h{};
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int d = 0; d < count; ++d) lowest = std::min(lowest, h[static_cast<size_t>(d)] = support(x, direction(d)));
   double z = 0.0;
-  for (double h : support) z += std::exp(-(h - lowest) / tau);
+  for (int d = 0; d < count; ++d) z += std::exp(-(h[static_cast<size_t>(d)] - lowest) / tau);
   out.hard_min = lowest;
   out.margin = lowest - tau * std::log(z);
   if (partials == nullptr) return out;
-  constexpr double kNegligibleWeight = 1e-9;  // a direction this far above the minimum moves nothing
-  for (int d = 0; d < kDirections; ++d) {
-    const double weight = std::exp(-(support[static_cast<size_t>(d)] - lowest) / tau) / z;
-    if (weight < kNegligibleWeight) continue;
-    Vec3 uf, ut;
-    world_direction(d, uf, ut);
-    const Eigen::Index k = arg[static_cast<size_t>(d)];
-    const ConeSupport c = cone_support(lever(k), uf, ut, model.mu, g, kSmoothing2);
-    const double f = partials->scale * weight;
-    partials->object_normal->col(k) += f * c.dn;
-    partials->object_point->col(k) += f * c.dr / rho_m;
+  for (int d = 0; d < count; ++d) {
+    const double excess = (h[static_cast<size_t>(d)] - lowest) / tau;
+    if (excess >= kNegligibleExponent) continue;
+    support(x, direction(d), partials, partials->scale * std::exp(-excess) / z);
   }
   return out;
+}
+
+void track_margin_direction(const ContactState& contacts, const Pose& world_T_object, double rho_m,
+                            const MarginModel& model, int steps, Vec6& tracked_object) {
+  if (contacts.distance_m.size() == 0) return;
+  const double tau = std::max(model.softness, 1e-9);
+  const SupportContext x{contacts, world_T_object, rho_m, model.mu, model.torsion_m / rho_m, tau};
+  const Mat3& R = world_T_object.rotation;
+  double current = tracked_object.squaredNorm() > 0.0 ? support(x, to_world(R, tracked_object))
+                                                      : std::numeric_limits<double>::infinity();
+  for (int d = 0; d < kFixedDirections; ++d) {
+    const double h = support(x, to_world(R, fixed_direction(d)));
+    if (h < current) {
+      current = h;
+      tracked_object = fixed_direction(d);
+    }
+  }
+  constexpr double kFirstStep = 0.2;  // radians on the unit sphere of wrench directions
+  constexpr int kHalvings = 4;
+  double step = kFirstStep;
+  for (int i = 0; i < steps; ++i) {
+    Vec6 gradient_world;
+    support(x, to_world(R, tracked_object), nullptr, 0.0, &gradient_world);
+    Vec6 g;
+    g << R.transpose() * gradient_world.head<3>(), R.transpose() * gradient_world.tail<3>();
+    g -= g.dot(tracked_object) * tracked_object;  // along the sphere
+    if (g.norm() < 1e-12) return;
+    bool moved = false;
+    for (int halving = 0; halving <= kHalvings && !moved; ++halving, step *= 0.5) {
+      const Vec6 trial = (tracked_object - step * g / g.norm()).normalized();
+      const double h = support(x, to_world(R, trial));
+      if (h < current) {
+        current = h;
+        tracked_object = trial;
+        moved = true;
+      }
+    }
+    if (!moved) return;
+    step = std::min(2.0 * step, kFirstStep);
+  }
 }
 
 }  // namespace graspd::engine

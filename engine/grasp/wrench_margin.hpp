@@ -3,10 +3,17 @@
 // of every contact's friction cone at unit normal force; its support in a wrench direction u is
 // the largest u.w it holds, and the Ferrari-Canny epsilon is the smallest support over all unit u.
 // The margin is that minimum over a fixed set of 72 directions of the object frame (the 12 signed
-// axes of force and moment and the 60 signed diagonals of two of them), taken as a soft minimum.
-// It is negative when a sampled direction holds nothing (no force closure). The hard minimum over
-// the directions is an upper bound of the exact epsilon (the minimum over all of them); the soft
-// minimum lies below it by at most softness * ln 72.
+// axes of force and moment and the 60 signed diagonals of two of them) and one tracked direction,
+// taken as a soft minimum; the support of each direction is a soft maximum over the contacts. The
+// fixed set alone misses the weak direction of many grasps (a four-finger grasp of a capsule: 0.30
+// sampled against an epsilon of 0.028, whose weak direction mixes a force and a moment on four
+// axes), so the planner tracks the direction of least support: each tick a few steps of descent on
+// the unit sphere from where it was, or from the lowest fixed direction when that holds less
+// (`track_margin_direction`). Within one evaluation the tracked direction is a constant, so the
+// margin's partials are exact. The margin is negative when a direction holds nothing (no force
+// closure); its hard minimum over the directions is an upper bound of the exact epsilon, and the
+// soft forms lie below it by at most softness * ln 73 (directions) and above it by softness * ln
+// m_c (contacts).
 #pragma once
 
 #include <Eigen/Core>
@@ -37,7 +44,14 @@ struct MarginPartials {
 
 /// The margin of the contacts' cones about `world_T_object`'s origin, torques over rho_m. With
 /// `partials`, adds scale * d margin / d n_k and d o_k. No allocation.
+/// `tracked_object` is the tracked direction in the object frame (unit; zero: none).
 WrenchMargin wrench_margin(const ContactState& contacts, const Pose& world_T_object, double rho_m,
-                           const MarginModel& model, const MarginPartials* partials = nullptr);
+                           const MarginModel& model, const Vec6& tracked_object, const MarginPartials* partials = nullptr);
+
+/// Moves `tracked_object` (object frame; zero: not yet tracked) towards the direction of least
+/// support of the contacts' wrench hull: to the lowest fixed direction when that holds less, then
+/// `steps` steps of backtracking descent on the unit sphere. Deterministic, no allocation.
+void track_margin_direction(const ContactState& contacts, const Pose& world_T_object, double rho_m,
+                            const MarginModel& model, int steps, Vec6& tracked_object);
 
 }  // namespace graspd::engine

@@ -51,6 +51,7 @@ struct Params {
   double weight_margin = 5.0;            ///< weight of exp(-wrench margin / margin_scale) in eps_grasp
   double margin_scale = 0.1;             ///< wrench margin (dimensionless) over which that term falls by e
   double margin_softness = 0.01;         ///< temperature of the margin's soft minimum over directions
+  double margin_track_steps = 3;         ///< descent steps a tick of the margin's tracked direction
   double analytic_gradient = 1.0;        ///< 1: the analytic gradient of eps_grasp; 0: central differences
   double surface_jacobian_step_m = 1e-6; ///< step of the nearest-point differences of the analytic gradient
 

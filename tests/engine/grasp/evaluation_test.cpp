@@ -111,7 +111,8 @@ void check_against_definitions(const Model& m, int trials, unsigned seed, const 
       const double residual = net_wrench_residual(data.contacts, s.world_T_object.translation_m, object.rho_m);
       EXPECT_NEAR(e.net_wrench_residual, residual, 1e-12);
       const double margin =
-          wrench_margin(data.contacts, s.world_T_object, object.rho_m, {p.eval_friction, p.eval_torsion_m, p.margin_softness})
+          wrench_margin(data.contacts, s.world_T_object, object.rho_m, {p.eval_friction, p.eval_torsion_m, p.margin_softness},
+                        data.eval_ws.margin_direction_object)
               .margin;
       EXPECT_NEAR(e.wrench_margin, margin, 1e-12);
       EXPECT_NEAR(e.grasp, sum - e.floor + e.joint_limit_barrier + e.self_collision_barrier + e.pad_alignment + e.grip_balance +
