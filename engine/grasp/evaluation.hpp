@@ -64,6 +64,10 @@ struct EvaluationWorkspace {
   /// The wrench margin's tracked direction of least support (object frame; zero until the
   /// planner tracks it): per-session state the planner moves each tick, a constant in `evaluate`.
   Vec6 margin_direction_object = Vec6::Zero();
+  /// The tracker's explorers (object frame, zero columns: none yet): descents from other fixed
+  /// directions that replace the tracked direction when they get below it (multi-start).
+  Eigen::Matrix<double, 6, 3> margin_explorers_object = Eigen::Matrix<double, 6, 3>::Zero();
+  int margin_track_tick = 0;  ///< ticks of the tracker since the session started (explorer restarts)
   Eigen::MatrixXd grad_K;          ///< scratch: d eps / d K
   EvaluationPartials partials;
 };

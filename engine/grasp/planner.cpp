@@ -150,6 +150,18 @@ void resize_planner(const Model& model, PlannerData& data) {
   data.clearance_JJt.setZero(kMaxClearanceRows, kMaxClearanceRows);
   data.clearance_fix.setZero(n);
   data.clearance_rows = 0;
+  data.previous_null_direction.setZero(n);
+  reset_planner_state(data);
+}
+
+void reset_planner_state(PlannerData& data) {
+  data.pending_object_twist.setZero();
+  data.distance_target_m.setZero();
+  data.null_step_scale = 1.0;
+  data.previous_null_direction.setZero();
+  data.eval_ws.margin_direction_object.setZero();
+  data.eval_ws.margin_explorers_object.setZero();
+  data.eval_ws.margin_track_tick = 0;
 }
 
 Evaluation evaluate_configuration(const Model& model, const Params& params, const HandConfiguration& q,
@@ -539,11 +551,30 @@ void contact_term(const Params& params, PlannerData& data) {
   data.contact_step *= -params.gamma_c_per_s;
 }
 
+/// The trust scale of the null-space step (docs/grasp-math.md section 7b). The step of this tick
+/// reversing the last one (a negative dot product of the two projected directions) means that the
+/// last step went past the minimum of eps_grasp along its line: a pad crossed a facet edge of a
+/// mesh hull whose normals jump, or the step was too long for the curvature. The scale then
+/// shrinks, so that the step decays near a stationary point instead of jumping across it every
+/// tick; it grows back while the steps keep their direction. null_step_decay = 1: the fixed gain.
+void adapt_null_step_scale(const Params& params, PlannerData& data) {
+  if (params.null_step_decay >= 1.0) {
+    data.null_step_scale = 1.0;
+    return;
+  }
+  if (data.null_step.dot(data.previous_null_direction) < 0.0)
+    data.null_step_scale = std::max(kMinNullStepScale, data.null_step_scale * params.null_step_decay);
+  else
+    data.null_step_scale = std::min(1.0, data.null_step_scale * params.null_step_recovery);
+  data.previous_null_direction = data.null_step;
+}
+
 /// Null-space term, Eqn (28): -gamma_g (I - G^+ G) grad eps_grasp (zero when off).
 void null_space_term(const Model& model, const Params& params, const ObjectModel& object, const Pose& world_T_object,
                      const HandConfiguration& q, bool null_space, bool analytic, PlannerData& data) {
   if (!null_space) {
     data.null_step.setZero();
+    data.previous_null_direction.setZero();
     return;
   }
   if (!analytic) {
@@ -558,7 +589,9 @@ void null_space_term(const Model& model, const Params& params, const ObjectModel
   data.llt.solveInPlace(data.tmp_mc2);
   data.null_step = data.gradient;
   data.null_step.noalias() -= data.G.transpose() * data.tmp_mc2;
-  data.null_step *= -params.gamma_g / (data.null_space_scaled ? std::max(1.0, data.evaluation.grasp) : 1.0);
+  data.null_step *= -1.0;
+  adapt_null_step_scale(params, data);
+  data.null_step *= params.gamma_g * data.null_step_scale / (data.null_space_scaled ? std::max(1.0, data.evaluation.grasp) : 1.0);
 }
 
 /// The palm's motion: the object-motion compensation V_c^q dc first (unscaled, first in line for
@@ -620,7 +653,9 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   if (params.weight_margin > 0.0)  // for the next tick's evaluations (a constant within this one's)
     track_margin_direction(data.contacts, world_T_object, object.rho_m,
                            {params.eval_friction, params.eval_torsion_m, params.margin_softness},
-                           static_cast<int>(params.margin_track_steps), data.eval_ws.margin_direction_object);
+                           {static_cast<int>(params.margin_track_steps), static_cast<int>(params.margin_track_explorers)},
+                           {data.eval_ws.margin_direction_object, data.eval_ws.margin_explorers_object,
+                            data.eval_ws.margin_track_tick});
   contact_term(params, data);
   null_space_term(model, params, object, world_T_object, q, null_space, analytic, data);
   data.step = (data.contact_step + data.null_step) * params.dt_s;  // beta = dt

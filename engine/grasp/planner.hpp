@@ -64,6 +64,11 @@ struct PlannerData {
   Vec6 pending_object_twist = Vec6::Zero();  ///< compensation not yet applied (step caps)
   Eigen::VectorXd distance_target_m;  ///< per pad: the l the contact term drives to (0, or a grip penetration < 0)
   int gradient_evaluations = 0;
+  /// The null-space step's trust scale in [kMinNullStepScale, 1]: times params.null_step_decay
+  /// when a step reverses the last one (the last step passed the minimum of eps_grasp along its
+  /// line), times params.null_step_recovery up to 1 otherwise (docs/grasp-math.md section 7b).
+  double null_step_scale = 1.0;
+  Eigen::VectorXd previous_null_direction;  ///< the last tick's projected descent direction (zero: none)
   // Link clearance: a task above the contact and null-space terms, for a hand whose links are
   // solid (physical sessions); the paper's free-floating hand passes through the object.
   bool link_clearance = false;
@@ -90,6 +95,14 @@ struct PlannerData {
 std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model);
 
 void resize_planner(const Model& model, PlannerData& data);
+
+/// The smallest trust scale of the null-space step (a floor, so that it can recover).
+inline constexpr double kMinNullStepScale = 1e-6;
+
+/// Forgets what the planner carries from tick to tick (object-motion compensation still pending,
+/// the distance targets, the null-space step's trust scale, the wrench margin's tracked
+/// direction): the state of a new session.
+void reset_planner_state(PlannerData& data);
 
 /// FK, contacts and evaluation of configuration `q` against the object at `world_T_object`,
 /// using `kin`/`contacts` as scratch. Returns the evaluation.

@@ -135,44 +135,93 @@ WrenchMargin wrench_margin(const ContactState& contacts, const Pose& world_T_obj
   return out;
 }
 
-void track_margin_direction(const ContactState& contacts, const Pose& world_T_object, double rho_m,
-                            const MarginModel& model, int steps, Vec6& tracked_object) {
-  if (contacts.distance_m.size() == 0) return;
-  const double tau = std::max(model.softness, 1e-9);
-  const SupportContext x{contacts, world_T_object, rho_m, model.mu, model.torsion_m / rho_m, tau};
-  const Mat3& R = world_T_object.rotation;
-  double current = tracked_object.squaredNorm() > 0.0 ? support(x, to_world(R, tracked_object))
-                                                      : std::numeric_limits<double>::infinity();
-  for (int d = 0; d < kFixedDirections; ++d) {
-    const double h = support(x, to_world(R, fixed_direction(d)));
-    if (h < current) {
-      current = h;
-      tracked_object = fixed_direction(d);
-    }
-  }
+namespace {
+
+/// `steps` steps of backtracking descent of the support on the unit sphere from `u` (object
+/// frame), whose support is `h`: both are moved to where the descent ends.
+void descend_support(const SupportContext& x, const Mat3& R, int steps, Vec6& u, double& h) {
   constexpr double kFirstStep = 0.2;  // radians on the unit sphere of wrench directions
   constexpr int kHalvings = 4;
   double step = kFirstStep;
   for (int i = 0; i < steps; ++i) {
     Vec6 gradient_world;
-    support(x, to_world(R, tracked_object), nullptr, 0.0, &gradient_world);
+    support(x, to_world(R, u), nullptr, 0.0, &gradient_world);
     Vec6 g;
     g << R.transpose() * gradient_world.head<3>(), R.transpose() * gradient_world.tail<3>();
-    g -= g.dot(tracked_object) * tracked_object;  // along the sphere
+    g -= g.dot(u) * u;  // along the sphere
     if (g.norm() < 1e-12) return;
     bool moved = false;
     for (int halving = 0; halving <= kHalvings && !moved; ++halving, step *= 0.5) {
-      const Vec6 trial = (tracked_object - step * g / g.norm()).normalized();
-      const double h = support(x, to_world(R, trial));
-      if (h < current) {
-        current = h;
-        tracked_object = trial;
+      const Vec6 trial = (u - step * g / g.norm()).normalized();
+      const double h_trial = support(x, to_world(R, trial));
+      if (h_trial < h) {
+        h = h_trial;
+        u = trial;
         moved = true;
       }
     }
     if (!moved) return;
     step = std::min(2.0 * step, kFirstStep);
   }
+}
+
+}  // namespace
+
+namespace {
+
+/// The fixed direction whose support is the `rank`-th lowest (0: the lowest).
+int fixed_direction_of_rank(const std::array<double, kFixedDirections>& h, int rank) {
+  std::array<int, kFixedDirections> order{};
+  for (int d = 0; d < kFixedDirections; ++d) order[static_cast<size_t>(d)] = d;
+  std::nth_element(order.begin(), order.begin() + rank, order.end(),
+                   [&](int a, int b) { return h[static_cast<size_t>(a)] < h[static_cast<size_t>(b)]; });
+  return order[static_cast<size_t>(rank)];
+}
+
+/// Restarts (when due) and descends explorer j; it takes the tracked direction's place when it
+/// holds less.
+void run_explorer(const SupportContext& x, const Mat3& R, const std::array<double, kFixedDirections>& h_fixed,
+                  const MarginTracking& tracking, int j, const MarginTrackerState& state, double& current) {
+  constexpr int kRanks = 12;  // restarts from the 2nd .. 13th lowest fixed direction
+  const int explorers = std::min(tracking.explorers, kMarginExplorers);
+  auto column = state.explorers.col(j);
+  const int phase = (j * kMarginExplorerLife) / explorers;
+  if (column.squaredNorm() == 0.0 || state.tick % kMarginExplorerLife == phase) {
+    const int restart = state.tick / kMarginExplorerLife;
+    column = fixed_direction(fixed_direction_of_rank(h_fixed, 1 + (restart * explorers + j) % kRanks));
+  }
+  Vec6 u = column;
+  double h = support(x, to_world(R, u));
+  descend_support(x, R, tracking.steps, u, h);
+  column = u;
+  if (h < current) {
+    current = h;
+    state.direction = u;
+  }
+}
+
+}  // namespace
+
+void track_margin_direction(const ContactState& contacts, const Pose& world_T_object, double rho_m,
+                            const MarginModel& model, const MarginTracking& tracking, const MarginTrackerState& state) {
+  if (contacts.distance_m.size() == 0) return;
+  const double tau = std::max(model.softness, 1e-9);
+  const SupportContext x{contacts, world_T_object, rho_m, model.mu, model.torsion_m / rho_m, tau};
+  const Mat3& R = world_T_object.rotation;
+  double current = state.direction.squaredNorm() > 0.0 ? support(x, to_world(R, state.direction))
+                                                       : std::numeric_limits<double>::infinity();
+  std::array<double, kFixedDirections> h_fixed{};
+  for (int d = 0; d < kFixedDirections; ++d) {
+    const double h = h_fixed[static_cast<size_t>(d)] = support(x, to_world(R, fixed_direction(d)));
+    if (h < current) {
+      current = h;
+      state.direction = fixed_direction(d);
+    }
+  }
+  descend_support(x, R, tracking.steps, state.direction, current);
+  for (int j = 0; j < std::min(tracking.explorers, kMarginExplorers); ++j)
+    run_explorer(x, R, h_fixed, tracking, j, state, current);
+  ++state.tick;
 }
 
 }  // namespace graspd::engine

@@ -48,10 +48,36 @@ struct MarginPartials {
 WrenchMargin wrench_margin(const ContactState& contacts, const Pose& world_T_object, double rho_m,
                            const MarginModel& model, const Vec6& tracked_object, const MarginPartials* partials = nullptr);
 
-/// Moves `tracked_object` (object frame; zero: not yet tracked) towards the direction of least
-/// support of the contacts' wrench hull: to the lowest fixed direction when that holds less, then
-/// `steps` steps of backtracking descent on the unit sphere. Deterministic, no allocation.
+/// How the tracked direction moves each tick.
+struct MarginTracking {
+  int steps = 3;      ///< backtracking descent steps a tick, for the tracked direction and each explorer
+  int explorers = 0;  ///< descents from other fixed directions kept beside it (at most kMarginExplorers)
+};
+
+/// The most explorers the tracker keeps.
+inline constexpr int kMarginExplorers = 3;
+using MarginExplorers = Eigen::Matrix<double, 6, kMarginExplorers>;
+
+/// The tracker's state, per session (object frame; zero: not yet tracked).
+struct MarginTrackerState {
+  Vec6& direction;              ///< the tracked direction, the margin's 73rd
+  MarginExplorers& explorers;   ///< zero columns: not started
+  int& tick;                    ///< ticks since the start (explorer restarts)
+};
+
+/// Moves the tracked direction towards the direction of least support of the contacts' wrench
+/// hull: to the lowest fixed direction when that holds less, then `tracking.steps` steps of
+/// backtracking descent on the unit sphere. The support has local minima on the sphere (a
+/// polytope's support is locally least towards each of its facets, not only the nearest), so
+/// `tracking.explorers` more descents run beside it (multi-start): each restarts every
+/// kMarginExplorerLife ticks from a fixed direction, the 2nd to 13th lowest in turn, descends
+/// `tracking.steps` steps a tick, and becomes the tracked direction when it holds less. Only the
+/// tracked direction enters the margin, so it moves only down while the contacts stand still.
+/// Deterministic, no allocation.
 void track_margin_direction(const ContactState& contacts, const Pose& world_T_object, double rho_m,
-                            const MarginModel& model, int steps, Vec6& tracked_object);
+                            const MarginModel& model, const MarginTracking& tracking, const MarginTrackerState& state);
+
+/// Ticks an explorer descends before it restarts from another fixed direction.
+inline constexpr int kMarginExplorerLife = 8;
 
 }  // namespace graspd::engine

@@ -152,8 +152,7 @@ void apply_setup(const Model& model, SessionData& d, double start_s = 0.0) {
   d.world_T_object_true = s.world_T_object;
   d.belief_offset_m.setZero();
   d.world_T_object_belief = s.world_T_object;
-  d.planner.pending_object_twist.setZero();
-  d.planner.distance_target_m.setZero();
+  reset_planner_state(d.planner);
   d.virtual_object = VirtualObject{};
   d.drag = DragState{};
   d.disturbance_count = 0;

@@ -18,6 +18,8 @@ struct Params {
   double gamma_c_per_s = 20.0;           ///< contact gain: l decays with tau = 1/gamma_c
   double gamma_g = 0.02;                 ///< null-space gain on d eps_grasp / dq (dimensionless q)
   double damping_mu = 1e-3;              ///< damped inverse G^T (G G^T + mu^2 I)^-1
+  double null_step_decay = 0.3;          ///< null-space step scale times this when a step reverses the last (1: off)
+  double null_step_recovery = 1.05;      ///< null-space step scale times this (up to 1) when it does not
   double length_scale_m = 0.1;           ///< palm translations are divided by this in q
   double max_joint_speed_rad_s = 4.0;    ///< step cap per finger joint
   double max_palm_speed_m_s = 0.6;       ///< step cap on the palm origin
@@ -52,6 +54,7 @@ struct Params {
   double margin_scale = 0.1;             ///< wrench margin (dimensionless) over which that term falls by e
   double margin_softness = 0.01;         ///< temperature of the margin's soft minimum over directions
   double margin_track_steps = 3;         ///< descent steps a tick of the margin's tracked direction
+  double margin_track_explorers = 3;     ///< descents beside the tracked direction (multi-start), at most 3
   double analytic_gradient = 1.0;        ///< 1: the analytic gradient of eps_grasp; 0: central differences
   double surface_jacobian_step_m = 1e-6; ///< step of the nearest-point differences of the analytic gradient
 

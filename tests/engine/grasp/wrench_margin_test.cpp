@@ -114,8 +114,12 @@ TEST(WrenchMargin, TheTrackedDirectionFindsAWeaknessTheFixedOnesMiss) {
   ASSERT_LT(epsilon, 0.05);
   EXPECT_GT(wrench_margin(c, Pose::identity(), rho, cones, Vec6::Zero()).hard_min, 5 * epsilon) << "fixed directions";
   Vec6 tracked = Vec6::Zero();
-  for (int tick = 0; tick < 30; ++tick) track_margin_direction(c, Pose::identity(), rho, cones, 3, tracked);
-  const double found = wrench_margin(c, Pose::identity(), rho, cones, tracked).hard_min;
+  MarginExplorers explorers = MarginExplorers::Zero();
+  int tick = 0;
+  while (tick < 30) track_margin_direction(c, Pose::identity(), rho, cones, {3, 3}, {tracked, explorers, tick});
+  // The tracked direction's support with a hard maximum over the contacts (the soft maximum lies
+  // above it by up to softness * ln m_c where contacts tie, as they do at the minimum).
+  const double found = wrench_margin(c, Pose::identity(), rho, {cones.mu, cones.torsion_m, 1e-7}, tracked).hard_min;
   EXPECT_GE(found, epsilon - 1e-9);
   EXPECT_LT(found, 1.15 * epsilon) << "within the 32-edge pyramid's gap to the circular cone";
 }
@@ -132,8 +136,10 @@ TEST(WrenchMargin, TrackedMarginFollowsTheEpsilonOfRandomGrasps) {
     const GraspQuality q = grasp_quality(c, Vec3::Zero(), 1.0, {0.5, 32, 0.0, false});
     if (!q.force_closure) continue;
     Vec6 tracked = Vec6::Zero();
-    for (int tick = 0; tick < 50; ++tick) track_margin_direction(c, Pose::identity(), 1.0, cones, 3, tracked);
-    const double found = wrench_margin(c, Pose::identity(), 1.0, cones, tracked).hard_min;
+    MarginExplorers explorers = MarginExplorers::Zero();
+    int tick = 0;  // 3 explorers, 8 ticks each: the 12 next lowest fixed directions are all tried by tick 32
+    while (tick < 50) track_margin_direction(c, Pose::identity(), 1.0, cones, {3, 3}, {tracked, explorers, tick});
+    const double found = wrench_margin(c, Pose::identity(), 1.0, {cones.mu, cones.torsion_m, 1e-7}, tracked).hard_min;
     EXPECT_GE(found, q.epsilon_l1 - 1e-9) << "trial " << trial;
     EXPECT_LT(found, 1.15 * q.epsilon_l1 + 0.02) << "trial " << trial;
     ++checked;
@@ -148,7 +154,9 @@ TEST(WrenchMargin, PartialsMatchCentralDifferences) {
   const MarginModel cones{0.5, 0.003, 0.02};
   const double rho = 0.8;
   Vec6 tracked = Vec6::Zero();
-  track_margin_direction(base, pose, rho, cones, 20, tracked);  // a constant of the margin below
+  MarginExplorers explorers = MarginExplorers::Zero();
+  int tick = 0;
+  track_margin_direction(base, pose, rho, cones, {20, 0}, {tracked, explorers, tick});  // a constant of the margin below
   ASSERT_NEAR(tracked.norm(), 1.0, 1e-12);
   Eigen::Matrix3Xd d_normal = Eigen::Matrix3Xd::Zero(3, 3), d_point = Eigen::Matrix3Xd::Zero(3, 3);
   const MarginPartials into{&d_normal, &d_point, 1.0};
