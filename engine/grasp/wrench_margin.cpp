@@ -141,7 +141,7 @@ namespace {
 /// frame), whose support is `h`: both are moved to where the descent ends.
 void descend_support(const SupportContext& x, const Mat3& R, int steps, Vec6& u, double& h) {
   constexpr double kFirstStep = 0.2;  // radians on the unit sphere of wrench directions
-  constexpr int kHalvings = 4;
+  constexpr int kHalvings = 10;
   double step = kFirstStep;
   for (int i = 0; i < steps; ++i) {
     Vec6 gradient_world;
