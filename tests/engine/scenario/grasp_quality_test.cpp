@@ -41,10 +41,11 @@ struct Hand {
 };
 
 // The target of issue 14, not met yet (so disabled; run it with --gtest_also_run_disabled_tests
-// for the table): measured, the default hand ends in force closure on 7 of 8 objects (not the
-// mug) and with a higher epsilon than without the null space on 3 of 8 (sphere, box, ellipsoid);
-// the 4-finger hand 7 of 8 (not the mug) and 3 of 8 (box, ellipsoid, rock); the 2-finger hand 8
-// and 8 of 8. The unit normals of the three pads on the sphere sum to less than 0.1.
+// for the table). Measured with the residual at 1000, the wrench margin and the null-space trust
+// scale (docs/grasp-math.md 10b): force closure with a higher epsilon than without the null space
+// on 7 of 8 objects for the default hand (not the mug: out of closure), 8 of 8 for the 2- and
+// 4-finger hands; eps_grasp is not lower on every row either. The unit normals of the three pads
+// on the sphere sum to less than 0.1.
 TEST(GraspQuality, DISABLED_Fig12EndsInForceClosureBetterThanWithoutTheNullSpace) {
   const Hand hands[] = {{"default", test::default_config()},
                         {"two_finger", test::data_path("config/two_finger.json")},
