@@ -1,5 +1,8 @@
 #include "engine/grasp/contact.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace graspd::engine {
 
 void resize_contacts(const Model& model, ContactState& contacts) {
@@ -10,6 +13,51 @@ void resize_contacts(const Model& model, ContactState& contacts) {
   contacts.object_normal_world.setZero(3, m_c);
   contacts.distance_m.setZero(m_c);
   contacts.pad_jacobian.setZero(3 * m_c, model.finger_dof_count());
+  contacts.patch_radius_m.setZero(m_c);
+}
+
+void set_patch_radii(const Model& model, double scale, ContactState& contacts) {
+  for (int k = 0; k < model.pad_count(); ++k) contacts.patch_radius_m[k] = scale * model.hand.pads[static_cast<size_t>(k)].radius_m;
+}
+
+namespace {
+
+constexpr double kPatchDistanceFactorMin = 0.5;
+
+/// Two unit tangents of unit n, continuous in n but at n = -z (Frisvad 2012).
+void tangent_basis(const Vec3& n, Vec3& t1, Vec3& t2) {
+  if (n.z() < -0.9999999) {
+    t1 = Vec3(0.0, -1.0, 0.0);
+    t2 = Vec3(-1.0, 0.0, 0.0);
+    return;
+  }
+  const double a = 1.0 / (1.0 + n.z());
+  const double b = -n.x() * n.y() * a;
+  t1 = Vec3(1.0 - n.x() * n.x() * a, b, -n.x());
+  t2 = Vec3(b, 1.0 - n.y() * n.y() * a, -n.y());
+}
+
+}  // namespace
+
+Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, double patch_radius_m) {
+  constexpr int kRing = 6;
+  Vec3 t1, t2;
+  tangent_basis(pad_normal, t1, t2);
+  const Vec3 centre = x_m - 0.5 * patch_radius_m * pad_normal;
+  Vec3 sum = nearest_surface_point(shape, centre).normal;
+  for (int j = 0; j < kRing; ++j) {
+    const double angle = 2.0 * M_PI * j / kRing;
+    const Vec3 p = centre + patch_radius_m * (std::cos(angle) * t1 + std::sin(angle) * t2);
+    sum += nearest_surface_point(shape, p).normal;
+  }
+  const double length = sum.norm();
+  return length > 1e-12 ? Vec3(sum / length) : nearest_surface_point(shape, x_m).normal;
+}
+
+bool uses_patch_normal(const Shape& shape, double patch_radius_m) {
+  if (patch_radius_m <= 0.0) return false;
+  return std::holds_alternative<Box>(shape) || std::holds_alternative<Cylinder>(shape) ||
+         std::holds_alternative<ConvexHull>(shape) || std::holds_alternative<ConvexParts>(shape);
 }
 
 void update_object_contact(const ObjectModel& object, const Pose& world_T_object, int k, ContactState& contacts) {
@@ -17,8 +65,19 @@ void update_object_contact(const ObjectModel& object, const Pose& world_T_object
   const Vec3 x_object = world_T_object.rotation.transpose() * (x - world_T_object.translation_m);
   const SurfacePoint s = nearest_surface_point(object.shape, x_object);
   contacts.object_point_world_m.col(k) = world_T_object * s.point_m;
-  contacts.object_normal_world.col(k) = world_T_object.rotation * s.normal;
   contacts.distance_m[k] = s.signed_distance_m;
+  const double r = contacts.patch_radius_m[k];
+  if (!uses_patch_normal(object.shape, r)) {
+    contacts.object_normal_world.col(k) = world_T_object.rotation * s.normal;
+    return;
+  }
+  const Vec3 pad_normal_object = world_T_object.rotation.transpose() * contacts.pad_normal_world.col(k);
+  const Vec3 n = patch_normal(object.shape, x_object, pad_normal_object, r);
+  contacts.object_normal_world.col(k) = world_T_object.rotation * n;
+  // l_k = n_k . (x_k - o_k), Eqn (19) (x_k - o_k lies along the normal at o_k): the distance along
+  // the patch normal, as G's row measures it. Where the two normals are more than 60 degrees apart
+  // (a pad in an inner corner) the factor stays at 1/2, so that l_k is 0 only on the surface.
+  contacts.distance_m[k] = s.signed_distance_m * std::max(n.dot(s.normal), kPatchDistanceFactorMin);
 }
 
 void compute_pad_contact(const Model& model, const KinematicsData& kin, const ObjectModel& object,

@@ -13,11 +13,32 @@ struct ContactState {
   Eigen::Matrix3Xd pad_point_world_m;     ///< x_k
   Eigen::Matrix3Xd pad_normal_world;      ///< the pad's own outward normal
   Eigen::Matrix3Xd object_point_world_m;  ///< o_k
-  Eigen::Matrix3Xd object_normal_world;   ///< n_k, outward from the object
-  Eigen::VectorXd distance_m;             ///< l_k = n_k . (x_k - o_k)
+  Eigen::Matrix3Xd object_normal_world;   ///< n_k, outward from the object (the patch normal on edged shapes)
+  Eigen::VectorXd distance_m;             ///< l_k = n_k . (x_k - o_k): the signed distance, times max(1/2, n_k . the normal at o_k) with a patch normal
   Eigen::MatrixXd pad_jacobian;           ///< J: 3 m_c x m_theta, d x / d theta
   Vec3 palm_normal_world = Vec3::UnitZ();  ///< +z of the palm frame: the grasping side
+  /// Radius of each pad's contact patch (the pad's radius times `planner.normal_patch`); 0: n_k is
+  /// the normal at o_k, as in the paper. Else n_k is the mean normal over the patch
+  /// (`patch_normal`), so that it turns smoothly as the pad nears an edge.
+  Eigen::VectorXd patch_radius_m;
 };
+
+/// Sets the pads' patch radii: each pad's radius times `scale` (0: point normals).
+void set_patch_radii(const Model& model, double scale, ContactState& contacts);
+
+/// The mean outward normal (unit, shape frame) over a pad's contact patch: the normals of the
+/// nearest surface points of seven points, the patch centre and six around it on a circle of
+/// `patch_radius_m`, all lifted `patch_radius_m / 2` behind the pad point `x_m` against the pad's
+/// outward normal `pad_normal` (shape frame). On a face away from its edges it is the face normal;
+/// where the patch overhangs an edge it turns towards the other face as the overhang grows, so a
+/// pad sliding over an edge sees its normal turn instead of jump. The ring's tangents come from the
+/// pad normal continuously (Frisvad's basis). Allocation free.
+Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, double patch_radius_m);
+
+/// Whether n_k is the patch normal on this shape: a positive radius and a shape with edges (a box,
+/// a cylinder's rims, a hull's or a decomposition's facets). Smooth shapes keep the point normal,
+/// which is continuous already.
+bool uses_patch_normal(const Shape& shape, double patch_radius_m);
 
 void resize_contacts(const Model& model, ContactState& contacts);
 

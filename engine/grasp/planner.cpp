@@ -133,8 +133,9 @@ void resize_planner(const Model& model, PlannerData& data) {
       const auto& below = data.joints_below_theta[static_cast<size_t>(j)];
       if (std::find(below.begin(), below.end(), joint_d) != below.end()) data.column_subtree[static_cast<size_t>(j)] |= 1u << d;
     }
-  data.surface_jacobian.setZero(3, 6 * m_c);
+  data.surface_jacobian.setZero(3, 9 * m_c);
   data.gradient_x.setZero(3, m_c);
+  data.pad_normal_partial.setZero(3, m_c);
   data.pending_object_twist.setZero();
   if (n > kMaxPlannerColumns) throw std::invalid_argument("planner: more hand columns than kMaxPlannerColumns");
   data.clearance_spheres = hand_clearance_spheres(model);
@@ -168,6 +169,7 @@ Evaluation evaluate_configuration(const Model& model, const Params& params, cons
                                   const ObjectModel& object, const Pose& world_T_object, KinematicsData& kin,
                                   ContactState& contacts, EvaluationWorkspace& ws) {
   hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, kin);
+  set_patch_radii(model, params.normal_patch, contacts);
   compute_contacts(model, kin, object, world_T_object, contacts);
   return evaluate(model, params, contacts, object, world_T_object, q.theta_rad, ws);
 }
@@ -428,6 +430,7 @@ void grasp_gradient(const Model& model, const Params& params, const HandConfigur
   // The starting point of every probe.
   hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, data.kin_at_q);
   data.probe_kin = data.kin_at_q;
+  set_patch_radii(model, params.normal_patch, data.base_contacts);
   compute_contacts(model, data.probe_kin, object, world_T_object, data.base_contacts);
   grasp_gradient_at_base(model, params, q, object, world_T_object, data);
 }
@@ -435,22 +438,33 @@ void grasp_gradient(const Model& model, const Params& params, const HandConfigur
 
 namespace {
 
-/// d o_k / d x_k and d n_k / d x_k (world frame) of every pad, by central differences of the
-/// nearest-point query along the object's axes, into data.surface_jacobian.
+/// d o_k / d x_k, d n_k / d x_k and d n_k / d (pad normal) (world frame) of every pad, by central
+/// differences of the nearest-point query (and of the patch normal) along the object's axes, into
+/// data.surface_jacobian. A point normal does not depend on the pad normal.
 void surface_jacobians(const ObjectModel& object, const Pose& world_T_object, const ContactState& c, double h_m,
                        PlannerData& data) {
   const Mat3& R = world_T_object.rotation;
   for (Eigen::Index k = 0; k < c.distance_m.size(); ++k) {
     const Vec3 x = R.transpose() * (c.pad_point_world_m.col(k) - world_T_object.translation_m);
-    Mat3 Do, Dn;
+    const Vec3 pad_normal = R.transpose() * c.pad_normal_world.col(k);
+    const double r = c.patch_radius_m[k];
+    const bool patch = uses_patch_normal(object.shape, r);
+    Mat3 Do, Dn, Dp = Mat3::Zero();
     for (int i = 0; i < 3; ++i) {
-      const SurfacePoint plus = nearest_surface_point(object.shape, x + h_m * Vec3::Unit(i));
-      const SurfacePoint minus = nearest_surface_point(object.shape, x - h_m * Vec3::Unit(i));
+      const Vec3 e = h_m * Vec3::Unit(i);
+      const SurfacePoint plus = nearest_surface_point(object.shape, x + e);
+      const SurfacePoint minus = nearest_surface_point(object.shape, x - e);
       Do.col(i) = (plus.point_m - minus.point_m) / (2.0 * h_m);
-      Dn.col(i) = (plus.normal - minus.normal) / (2.0 * h_m);
+      if (!patch) {
+        Dn.col(i) = (plus.normal - minus.normal) / (2.0 * h_m);
+        continue;
+      }
+      Dn.col(i) = (patch_normal(object.shape, x + e, pad_normal, r) - patch_normal(object.shape, x - e, pad_normal, r)) / (2.0 * h_m);
+      Dp.col(i) = (patch_normal(object.shape, x, pad_normal + e, r) - patch_normal(object.shape, x, pad_normal - e, r)) / (2.0 * h_m);
     }
-    data.surface_jacobian.block<3, 3>(0, 6 * k) = R * Do * R.transpose();
-    data.surface_jacobian.block<3, 3>(0, 6 * k + 3) = R * Dn * R.transpose();
+    data.surface_jacobian.block<3, 3>(0, 9 * k) = R * Do * R.transpose();
+    data.surface_jacobian.block<3, 3>(0, 9 * k + 3) = R * Dn * R.transpose();
+    data.surface_jacobian.block<3, 3>(0, 9 * k + 6) = R * Dp * R.transpose();
   }
 }
 
@@ -462,9 +476,11 @@ void assemble_gradient(const Model& model, const Params& params, const HandConfi
   const auto m_theta = static_cast<int>(q.theta_rad.size());
   const int m_c = model.pad_count();
   // Through o_k and n_k, every change of x_k: the total derivative by x_k.
-  for (int k = 0; k < m_c; ++k)
-    data.gradient_x.col(k) = P.pad_point.col(k) + data.surface_jacobian.block<3, 3>(0, 6 * k).transpose() * P.object_point.col(k) +
-                             data.surface_jacobian.block<3, 3>(0, 6 * k + 3).transpose() * P.object_normal.col(k);
+  for (int k = 0; k < m_c; ++k) {
+    data.gradient_x.col(k) = P.pad_point.col(k) + data.surface_jacobian.block<3, 3>(0, 9 * k).transpose() * P.object_point.col(k) +
+                             data.surface_jacobian.block<3, 3>(0, 9 * k + 3).transpose() * P.object_normal.col(k);
+    data.pad_normal_partial.col(k) = P.pad_normal.col(k) + data.surface_jacobian.block<3, 3>(0, 9 * k + 6).transpose() * P.object_normal.col(k);
+  }
   const RobotModel& robot = model.robot;
   auto axis_of = [&](int col, bool& revolute) -> const Vec3& {
     const int j = robot.dof_joints[static_cast<size_t>(model.hand.finger_dofs[static_cast<size_t>(col)])];
@@ -478,7 +494,7 @@ void assemble_gradient(const Model& model, const Params& params, const HandConfi
     for (int k : data.pads_below_theta[static_cast<size_t>(d)]) {
       const auto Jk = c.pad_jacobian.middleRows<3>(3 * k);
       g += data.gradient_x.col(k).dot(Jk.col(d));
-      if (revolute_d) g += P.pad_normal.col(k).dot(a_d.cross(Vec3(c.pad_normal_world.col(k))));
+      if (revolute_d) g += data.pad_normal_partial.col(k).dot(a_d.cross(Vec3(c.pad_normal_world.col(k))));
       // d J_k / d theta_d, column by column (the kinematic Hessian).
       for (int j = 0; j < m_theta; ++j) {
         Vec3 dJ = Vec3::Zero();
@@ -502,7 +518,7 @@ void assemble_gradient(const Model& model, const Params& params, const HandConfi
   Vec3 rotation = c.palm_normal_world.cross(P.palm_normal);
   for (int k = 0; k < m_c; ++k) {
     rotation += Vec3(c.pad_point_world_m.col(k) - palm).cross(Vec3(data.gradient_x.col(k)));
-    rotation += Vec3(c.pad_normal_world.col(k)).cross(Vec3(P.pad_normal.col(k)));
+    rotation += Vec3(c.pad_normal_world.col(k)).cross(Vec3(data.pad_normal_partial.col(k)));
     for (int j = 0; j < m_theta; ++j)
       rotation += Vec3(c.pad_jacobian.block<3, 1>(3 * k, j)).cross(Vec3(P.pad_jacobian.block<3, 1>(3 * k, j)));
   }
@@ -515,6 +531,7 @@ void assemble_gradient(const Model& model, const Params& params, const HandConfi
 void grasp_gradient_analytic(const Model& model, const Params& params, const HandConfiguration& q,
                              const ObjectModel& object, const Pose& world_T_object, PlannerData& data) {
   hand_forward_kinematics(model, q.world_T_palm, q.theta_rad, data.kin);
+  set_patch_radii(model, params.normal_patch, data.contacts);
   compute_contacts(model, data.kin, object, world_T_object, data.contacts);
   data.evaluation = evaluate(model, params, data.contacts, object, world_T_object, q.theta_rad, data.eval_ws, true);
   surface_jacobians(object, world_T_object, data.contacts, params.surface_jacobian_step_m, data);

@@ -51,7 +51,8 @@ struct PlannerData {
   std::vector<std::vector<int>> joints_below_theta;  ///< per theta column: the joints it moves
   std::vector<std::vector<int>> pads_below_theta;    ///< per theta column: the pads it moves
   std::vector<std::uint32_t> column_subtree;  ///< per theta column j: bit d when column d's joint is in j's subtree
-  Eigen::MatrixXd surface_jacobian;  ///< 3 x 6 m_c: per pad d o_k / d x_k and d n_k / d x_k (world)
+  Eigen::MatrixXd surface_jacobian;  ///< 3 x 9 m_c: per pad d o_k / d x_k, d n_k / d x_k and d n_k / d (pad normal) (world)
+  Eigen::Matrix3Xd pad_normal_partial;  ///< scratch: d eps / d (pad normal) in total (through a patch normal n_k)
   Eigen::Matrix3Xd gradient_x;       ///< scratch: d eps / d x_k in total (through o_k and n_k)
   EvaluationWorkspace eval_ws;
   Evaluation evaluation;     ///< at the current q (before the step)

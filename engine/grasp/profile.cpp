@@ -21,6 +21,7 @@ constexpr std::array kPaper = {
     ProfileEntry{"eval.weight_equilibrium", 0.0, "eps_grasp is the linear sum of the eight functions, Eqn (18)"},
     ProfileEntry{"eval.weight_margin", 0.0, "eps_grasp is the linear sum of the eight functions, Eqn (18)"},
     ProfileEntry{"planner.pad_alignment_weight", 0.0, "not in Eqn (18)"},
+    ProfileEntry{"planner.normal_patch", 0.0, "n_k is the normal at the nearest point, Eqn (19)"},
     ProfileEntry{"planner.grip_balance_weight", 0.0, "not in Eqn (18)"},
     ProfileEntry{"planner.joint_limit_weight", 0.0, "not in Eqn (18)"},
     ProfileEntry{"planner.self_collision_weight", 0.0, "not in Eqn (18)"},

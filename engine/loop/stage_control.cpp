@@ -99,6 +99,7 @@ void control_physical(const Model& model, SessionData& d, PhysicsData& phys) {
 }  // namespace
 
 void control(const Model& model, SessionData& d) {
+  set_patch_radii(model, d.params.normal_patch, d.truth_contacts);
   if (PhysicsData* phys = d.physics.get()) control_physical(model, d, *phys);
   else compute_contacts(model, d.planner.kin, session_object(model, d), d.world_T_object_true, d.truth_contacts);
   // The true distances against the same targets as the planner's eps_contact.

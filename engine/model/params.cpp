@@ -46,6 +46,8 @@ const std::array kSpecs = {
               "weight of the self-collision barrier in eps_grasp"},
     ParamSpec{"planner.pad_alignment_weight", &Params::pad_alignment_weight, "1", 0.0, 1e3,
               "weight of the pad-facing term (pad normal against object normal) in eps_grasp"},
+    ParamSpec{"planner.normal_patch", &Params::normal_patch, "1", 0.0, 4.0,
+              "contact normals on edged shapes (box, cylinder, meshes): the mean over a patch of this times the pad's radius, so a normal turns over an edge instead of jumping (0: the normal at the nearest point)"},
     ParamSpec{"approach.clearance_m", &Params::approach_clearance_m, "m", 0.0, 0.1,
               "physical sessions: the pads keep this distance from the virtual object until it merges, then close"},
     ParamSpec{"planner.grip_balance_weight", &Params::grip_balance_weight, "1", 0.0, 1e3,

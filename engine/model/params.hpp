@@ -30,6 +30,7 @@ struct Params {
   double self_collision_distance_m = 0.025;  ///< barrier when pads of two fingers come closer
   double self_collision_weight = 1.0;
   double pad_alignment_weight = 0.5;     ///< prefers pad normals that face the object normal
+  double normal_patch = 1.0;             ///< n_k averaged over a patch of this times the pad's radius (0: the point normal)
   double grip_balance_weight = 1.0;      ///< prefers pad normals whose sum lies along the palm normal
   double contact_weight = 1.0;           ///< M_l = contact_weight * I
   double link_clearance_m = 0.003;       ///< physics: the hand's links (not the pads) keep this off the object; 0: off

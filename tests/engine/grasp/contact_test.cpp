@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "engine/grasp/planner.hpp"
@@ -179,6 +181,94 @@ TEST(Contact, APadInABracketsInnerCornerSeesTheRealSurface) {
     const Vec3 n_file = world_T_object.rotation.transpose() * Vec3(contacts.object_normal_world.col(0));
     EXPECT_GT(std::max(n_file.x(), n_file.z()), 0.99);
   }
+}
+
+}  // namespace
+}  // namespace graspd::engine
+
+namespace graspd::engine {
+namespace {
+
+double angle_rad(const Vec3& a, const Vec3& b) { return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)); }
+
+// A pad slides across the edge between a box's +x and +y faces 0.1 mm off the surface, turning to
+// face the box as a fingertip rolling over it would. The point normal jumps from +x to +y at the
+// edge; the patch normal is +x while the patch lies on the face, turns monotonically, by at most a
+// few degrees per 0.1 mm, is near the diagonal at the edge, and is +y beyond.
+TEST(PatchNormal, TurnsSmoothlyOverABoxEdgeAndIsTheFaceNormalOnAFace) {
+  const Shape box = Box{Vec3(0.03, 0.03, 0.03)};
+  const double r = 0.008, off = 1e-4;
+  const Vec3 ex = Vec3::UnitX(), ey = Vec3::UnitY();
+  Vec3 previous = Vec3::Zero(), previous_point = Vec3::Zero();
+  double previous_angle = -1.0, largest_step = 0.0, largest_point_step = 0.0;
+  for (int i = 0; i <= 400; ++i) {
+    const double s = -0.02 + 1e-4 * i + 0.5e-4;  // arc coordinate: < 0 along the +x face, > 0 along +y
+    const Vec3 x = s < 0 ? Vec3(0.03 + off, 0.03 + s, 0.0) : Vec3(0.03 - s, 0.03 + off, 0.0);
+    const double phi = 0.5 * M_PI * std::clamp((s + r) / (2.0 * r), 0.0, 1.0);
+    const Vec3 pad_normal = -Vec3(std::cos(phi), std::sin(phi), 0.0);
+    const Vec3 n = patch_normal(box, x, pad_normal, r);
+    const Vec3 n_point = nearest_surface_point(box, x).normal;
+    EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+    if (s <= -r) EXPECT_LT(angle_rad(n, ex), 1e-9) << s;  // the whole patch over the +x face
+    if (s >= r) EXPECT_LT(angle_rad(n, ey), 1e-9) << s;
+    const double angle = std::atan2(n.y(), n.x());  // 0 at +x, pi/2 at +y
+    if (i > 0) {
+      EXPECT_GE(angle, previous_angle - 1e-12) << s;
+      largest_step = std::max(largest_step, angle_rad(n, previous));
+      largest_point_step = std::max(largest_point_step, angle_rad(n_point, previous_point));
+    }
+    previous = n;
+    previous_angle = angle;
+    previous_point = n_point;
+  }
+  EXPECT_LT(largest_step, 5.0 * M_PI / 180.0);
+  EXPECT_GT(largest_point_step, 80.0 * M_PI / 180.0) << "the point normal jumps at the edge";
+  const Vec3 at_edge = patch_normal(box, Vec3(0.03 + off, 0.03 + off, 0.0), -(ex + ey).normalized(), r);
+  EXPECT_LT(angle_rad(at_edge, ex + ey), 0.05);
+}
+
+// On smooth shapes n_k stays the normal at the nearest point (continuous already); edged shapes
+// use the patch only with a positive radius.
+TEST(PatchNormal, SmoothShapesAndAZeroRadiusKeepThePointNormal) {
+  for (const Shape& shape : {Shape{Sphere{0.03}}, Shape{Capsule{0.025, 0.03}}, Shape{Ellipsoid{Vec3(0.04, 0.03, 0.025)}}})
+    EXPECT_FALSE(uses_patch_normal(shape, 0.008));
+  for (const Shape& shape : {Shape{Box{Vec3(0.03, 0.03, 0.03)}}, Shape{Cylinder{0.03, 0.05}}}) {
+    EXPECT_TRUE(uses_patch_normal(shape, 0.008));
+    EXPECT_FALSE(uses_patch_normal(shape, 0.0));
+  }
+  auto model = load_model(test::default_config());
+  ContactState contacts;
+  resize_contacts(*model, contacts);
+  set_patch_radii(*model, 1.0, contacts);
+  const ObjectModel sphere = test::every_shape()[0];
+  contacts.pad_point_world_m.col(0) = Vec3(0.01, 0.02, 0.05);
+  contacts.pad_normal_world.col(0) = Vec3(-0.2, -0.3, -1.0).normalized();
+  update_object_contact(sphere, Pose(), 0, contacts);
+  EXPECT_NEAR(contacts.object_normal_world.col(0).dot(Vec3(0.01, 0.02, 0.05).normalized()), 1.0, 1e-12);
+}
+
+// The contacts take each pad's radius times planner.normal_patch, and n_k follows it.
+TEST(PatchNormal, ContactsUseThePadsRadiusTimesTheParameter) {
+  auto model = load_model(test::default_config());
+  ContactState contacts;
+  resize_contacts(*model, contacts);
+  EXPECT_EQ(contacts.patch_radius_m.size(), model->pad_count());
+  EXPECT_EQ(contacts.patch_radius_m.maxCoeff(), 0.0) << "point normals until set";
+  set_patch_radii(*model, 0.5, contacts);
+  for (int k = 0; k < model->pad_count(); ++k)
+    EXPECT_DOUBLE_EQ(contacts.patch_radius_m[k], 0.5 * model->hand.pads[static_cast<size_t>(k)].radius_m);
+  ObjectModel box = test::every_shape()[1];
+  ASSERT_TRUE(std::holds_alternative<Box>(box.shape));
+  const Vec3 half = std::get<Box>(box.shape).half_extents_m;
+  Pose world_T_object;
+  contacts.pad_point_world_m.col(0) = Vec3(half.x() + 1e-4, half.y(), 0.0);  // on the +x face's edge
+  contacts.pad_normal_world.col(0) = -Vec3::UnitX();
+  update_object_contact(box, world_T_object, 0, contacts);
+  const Vec3 n_patch = contacts.object_normal_world.col(0);
+  set_patch_radii(*model, 0.0, contacts);
+  update_object_contact(box, world_T_object, 0, contacts);
+  EXPECT_LT(angle_rad(contacts.object_normal_world.col(0), Vec3::UnitX()), 1e-9);
+  EXPECT_GT(n_patch.y(), 0.05) << "half the patch overhangs the edge: n_k turns towards +y";
 }
 
 }  // namespace
