@@ -110,6 +110,8 @@ void resize_planner(const Model& model, PlannerData& data) {
   data.distance_target_m.setZero(m_c);
   data.probe_theta.setZero(model.finger_dof_count());
   resize_contacts(model, data.base_contacts);
+  resize_contacts(model, data.object_contacts);
+  data.reported_distance_m.setZero(m_c);
   // Which joints and pads each finger joint moves (its subtree).
   const RobotModel& robot = model.robot;
   data.joints_below_theta.assign(static_cast<size_t>(model.finger_dof_count()), {});
@@ -611,16 +613,40 @@ void null_space_term(const Model& model, const Params& params, const ObjectModel
   data.null_step *= params.gamma_g * data.null_step_scale / (data.null_space_scaled ? std::max(1.0, data.evaluation.grasp) : 1.0);
 }
 
-/// The palm's motion: the object-motion compensation V_c^q dc first (unscaled, first in line for
-/// the palm's caps), then the planned motion within what it left of the caps.
-void move_palm(const Params& params, const Pose& world_T_object, const Vec6& object_twist, HandConfiguration& q,
-               PlannerData& data, PlanStepInfo& info) {
-  const double dt = params.dt_s;
-  data.pending_object_twist += object_twist;
+/// The pose the contacts are planned on this tick (docs/grasp-math.md section 7c). For a free
+/// hand with planner.trail_object, the object's motion that the palm's caps do not let the hand
+/// follow this tick is taken back: the planner grasps a copy that trails the object at the hand's
+/// speed, as the virtual object of the approach does, so that a jump of the object or of its
+/// estimate moves the grasped surface no faster than the pads can follow (a pad never lands
+/// across a thin wall). Otherwise the moved object itself.
+Pose grasped_object_pose(const Params& params, const Pose& world_T_object, const PlannerData& data) {
+  if (!data.free_hand || params.trail_object <= 0.5) return world_T_object;
+  return displace(world_T_object, -data.pending_object_twist);
+}
+
+/// What the tick reports: the distances and eps_contact against the believed object, also while
+/// the contacts are planned on a trailing copy (the paper's Fig. 12: eps_contact rises when the
+/// object moves and falls as the hand follows); eps_grasp and the contacts are the copy's.
+void report_against_object(const Model& model, const Params& params, const ObjectModel& object,
+                           const Pose& world_T_object, const Pose& world_T_grasped, PlannerData& data) {
+  if (world_T_grasped.translation_m == world_T_object.translation_m && world_T_grasped.rotation == world_T_object.rotation) {
+    data.reported_distance_m = data.contacts.distance_m;
+    return;
+  }
+  set_patch_radii(model, params.normal_patch, data.object_contacts);
+  compute_contacts(model, data.kin, object, world_T_object, data.object_contacts);
+  data.reported_distance_m = data.object_contacts.distance_m;
+  data.evaluation.contact = contact_evaluation(data.reported_distance_m, data.distance_target_m, params.contact_weight);
+}
+
+/// The object-motion compensation of this tick, V_c^q dc: the pending object motion mapped to the
+/// palm, within the palm's caps (it is first in line for them). What the caps leave stays pending.
+Vec6 take_compensation(const Params& params, const Pose& world_T_object, const HandConfiguration& q,
+                       PlannerData& data, PlanStepInfo& info) {
   const Vec3 palm = q.world_T_palm.translation_m;
   Vec6 compensation = object_to_palm_twist(palm, world_T_object.translation_m) * data.pending_object_twist;
-  const double lin_cap = params.max_palm_speed_m_s * dt;
-  const double ang_cap = params.max_palm_rate_rad_s * dt;
+  const double lin_cap = params.max_palm_speed_m_s * params.dt_s;
+  const double ang_cap = params.max_palm_rate_rad_s * params.dt_s;
   double share = 1.0;
   if (compensation.head<3>().norm() > lin_cap) share = std::min(share, lin_cap / compensation.head<3>().norm());
   if (compensation.tail<3>().norm() > ang_cap) share = std::min(share, ang_cap / compensation.tail<3>().norm());
@@ -628,7 +654,15 @@ void move_palm(const Params& params, const Pose& world_T_object, const Vec6& obj
   compensation *= share;
   data.pending_object_twist *= (1.0 - share);
   info.compensation_m = compensation.head<3>().norm();
+  return compensation;
+}
 
+/// The palm's motion: the compensation first, then the planned motion within what it left of
+/// the caps.
+void move_palm(const Params& params, const Vec6& compensation, HandConfiguration& q, const PlannerData& data,
+               PlanStepInfo& info) {
+  const double lin_cap = params.max_palm_speed_m_s * params.dt_s;
+  const double ang_cap = params.max_palm_rate_rad_s * params.dt_s;
   Vec6 planned = palm_twist_from_q(data.step.tail<6>(), params.length_scale_m);
   const double lin_left = std::max(0.0, lin_cap - compensation.head<3>().norm());
   const double ang_left = std::max(0.0, ang_cap - compensation.tail<3>().norm());
@@ -666,19 +700,23 @@ PlanStepInfo plan_step(const Model& model, const Params& params, const ObjectMod
   PlanStepInfo info;
   const bool null_space = params.gamma_g > 0.0 && data.null_space;
   const bool analytic = null_space && params.analytic_gradient > 0.5;
-  evaluate_and_factor(model, params, object, world_T_object, q, analytic, data);
+  data.pending_object_twist += object_twist;
+  const Vec6 compensation = take_compensation(params, world_T_object, q, data, info);
+  const Pose world_T_grasped = grasped_object_pose(params, world_T_object, data);
+  evaluate_and_factor(model, params, object, world_T_grasped, q, analytic, data);
+  report_against_object(model, params, object, world_T_object, world_T_grasped, data);
   if (params.weight_margin > 0.0)  // for the next tick's evaluations (a constant within this one's)
-    track_margin_direction(data.contacts, world_T_object, object.rho_m,
+    track_margin_direction(data.contacts, world_T_grasped, object.rho_m,
                            {params.eval_friction, params.eval_torsion_m, params.margin_softness},
                            {static_cast<int>(params.margin_track_steps), static_cast<int>(params.margin_track_explorers)},
                            {data.eval_ws.margin_direction_object, data.eval_ws.margin_explorers_object,
                             data.eval_ws.margin_track_tick});
   contact_term(params, data);
-  null_space_term(model, params, object, world_T_object, q, null_space, analytic, data);
+  null_space_term(model, params, object, world_T_grasped, q, null_space, analytic, data);
   data.step = (data.contact_step + data.null_step) * params.dt_s;  // beta = dt
   data.clearance_rows = 0;
-  if (data.link_clearance && params.link_clearance_m > 0.0) apply_link_clearance(model, params, object, world_T_object, q, data);
-  move_palm(params, world_T_object, object_twist, q, data, info);
+  if (data.link_clearance && params.link_clearance_m > 0.0) apply_link_clearance(model, params, object, world_T_grasped, q, data);
+  move_palm(params, compensation, q, data, info);
   move_fingers(model, params, q, data, info);
   return info;
 }

@@ -63,6 +63,12 @@ struct PlannerData {
   Eigen::VectorXd contact_step, null_step, step, tmp_mc, tmp_mc2;
   Eigen::VectorXd probe_theta;
   Vec6 pending_object_twist = Vec6::Zero();  ///< compensation not yet applied (step caps)
+  /// The object's contacts while the planner grasps a trailing copy (planner.trail_object): what
+  /// the reported distances and eps_contact are measured against.
+  ContactState object_contacts;
+  /// Per pad: the contact distance to the believed object (the planner's l_k, reported): the
+  /// contacts' own while no copy trails, else object_contacts'.
+  Eigen::VectorXd reported_distance_m;
   Eigen::VectorXd distance_target_m;  ///< per pad: the l the contact term drives to (0, or a grip penetration < 0)
   int gradient_evaluations = 0;
   /// The null-space step's trust scale in [kMinNullStepScale, 1]: times params.null_step_decay
@@ -73,6 +79,10 @@ struct PlannerData {
   // Link clearance: a task above the contact and null-space terms, for a hand whose links are
   // solid (physical sessions); the paper's free-floating hand passes through the object.
   bool link_clearance = false;
+  /// A free-floating hand (no physics) may grasp a copy that trails an object motion faster than
+  /// the palm follows (planner.trail_object): nothing else keeps its pads from passing through a
+  /// thin wall when the object jumps. A solid hand's pads are pushed off by the wall instead.
+  bool free_hand = false;
   /// The null-space term (grasp quality) runs; a physical hand holding an object turns it off,
   /// since every finger motion it makes then rolls or slides the object in the hand.
   bool null_space = true;

@@ -29,6 +29,7 @@ constexpr std::array kPaper = {
     ProfileEntry{"approach.clearance_m", 0.0, "the virtual object model, Eqn (29), is grasped at contact"},
     ProfileEntry{"planner.null_space_scaled", 0.0, "Eqn (28)'s null-space term is not scaled"},
     ProfileEntry{"planner.null_step_decay", 1.0, "Eqn (28)'s null-space gain is the constant gamma_g"},
+    ProfileEntry{"planner.trail_object", 0.0, "Eqn (29)'s dc moves the grasped object at once; the virtual copy exists only for the approach"},
     ProfileEntry{"grip.null_space_when_held", 1.0, "Eqn (28) runs in every phase"},
     ProfileEntry{"grip.palm_lead_m", 1.0, "no bound on the palm command's lead over the measured palm (the range's top)"},
     ProfileEntry{"grip.palm_lead_rad", 3.2, "no bound on the palm command's rotation lead"},

@@ -35,7 +35,7 @@ const std::array kGroups = {
               }, {"eps", nullptr}},
   ColumnGroup{"l_", ColumnRepeat::PerPad, "m", "contact distance of the pad to the believed object (the planner's)",
               [](M, D d, std::span<double> out) {
-                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.planner.contacts.distance_m[k];
+                for (int k = 0; k < static_cast<int>(out.size()); ++k) out[at(k)] = d.planner.reported_distance_m[k];
               }, {"", "contact_distance_m"}},
   ColumnGroup{"q_", ColumnRepeat::PerFingerJoint, "rad", "finger joint the planner evaluated (before its step)",
               [](M, D d, std::span<double> out) {

@@ -244,6 +244,7 @@ std::unique_ptr<SessionData> make_session(const Model& model, const SessionSetup
   if (d->hardware_driver) d->safety_config = safety_config;
   d->setup = setup;
   resize_planner(model, d->planner);
+  d->planner.free_hand = !setup.physics;
   resize_contacts(model, d->truth_contacts);
   resize_grasp_controller(model, d->grasp);
   d->pad_changes.resize(static_cast<std::size_t>(model.pad_count()));

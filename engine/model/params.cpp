@@ -34,6 +34,8 @@ const std::array kSpecs = {
               "step cap on the palm origin"},
     ParamSpec{"planner.max_palm_rate_rad_s", &Params::max_palm_rate_rad_s, "rad/s", 0.0, 100.0,
               "step cap on the palm rotation"},
+    ParamSpec{"planner.trail_object", &Params::trail_object, "bool", 0.0, 1.0,
+              "sessions without physics: 1, an object motion faster than the palm's caps (a jump of the object or of its estimate) is grasped on a copy that trails the object at the hand's speed, so that no pad crosses a thin wall (distances and eps_contact stay measured against the object); 0, the contacts are planned on the moved object at once"},
     ParamSpec{"planner.gradient_step", &Params::gradient_step, "1", 1e-9, 1e-2,
               "central-difference step of the eps_grasp gradient (rad, or m / length_scale)"},
     ParamSpec{"planner.joint_limit_margin_rad", &Params::joint_limit_margin_rad, "rad", 1e-3, 1.0,

@@ -24,6 +24,7 @@ struct Params {
   double max_joint_speed_rad_s = 4.0;    ///< step cap per finger joint
   double max_palm_speed_m_s = 0.6;       ///< step cap on the palm origin
   double max_palm_rate_rad_s = 3.0;      ///< step cap on the palm rotation
+  double trail_object = 1.0;             ///< no physics, 1: the planner grasps a copy that trails an object motion faster than the palm's caps
   double gradient_step = 1e-5;           ///< central-difference step (rad, or m / length_scale)
   double joint_limit_margin_rad = 0.15;  ///< barrier active this close to a limit
   double joint_limit_weight = 1.0;

@@ -42,7 +42,7 @@ TEST(RecordingSchema, ARowReadsTheSessionAfterItsTick) {
   EXPECT_EQ(col("eps_grasp"), d->planner.evaluation.grasp);
   EXPECT_EQ(col("approach"), d->virtual_object.active ? 1.0 : 0.0);
   const std::string first_pad = "l_" + model->hand.pads[0].name;
-  EXPECT_EQ(col(first_pad.c_str()), d->planner.contacts.distance_m[0]);
+  EXPECT_EQ(col(first_pad.c_str()), d->planner.reported_distance_m[0]);
   const std::string first_joint = "q_" + model->robot.joints[model->robot.dof_joints[model->hand.finger_dofs[0]]].name;
   EXPECT_EQ(col(first_joint.c_str()), d->hand_reported.theta_rad[0]) << "the joint the planner evaluated";
 }

@@ -41,9 +41,14 @@ void expect_fig12_converges(const Model& model, const std::string& object) {
       EXPECT_GT(rec.eps_contact_peak, 100 * std::max(rec.eps_contact_before, 1e-9)) << object << " " << event_name(rec.event.type);
     }
     const double grasp_swing = std::max(rec.eps_grasp_peak - rec.eps_grasp_before, rec.eps_grasp_before - rec.eps_grasp_low);
-    if (rec.event.type == EventType::ObjectJump)
-      EXPECT_GT(rec.eps_grasp_peak, rec.eps_grasp_before * 1.01) << object << ": eps_grasp must rise after the jump";
-    else
+    // The 3 cm jump is faster than the palm's cap: the planner grasps a copy that trails the
+    // object (planner.trail_object), so the pads keep the side of the surface they were on and
+    // the grasp stays as good (without the copy, eps_grasp peaks at 2.6e4 on the mug and ends at
+    // 156: a pad lands inside the cup, Fig12.WithoutTheTrailingCopy...).
+    if (rec.event.type == EventType::ObjectJump) {
+      EXPECT_LT(rec.eps_grasp_peak, rec.eps_grasp_before * 10) << object << ": the grasp is kept through the jump";
+      EXPECT_LT(r.report.recoveries[1].eps_grasp_before, rec.eps_grasp_before * 1.25) << object << ": and as good after it";
+    } else
       EXPECT_GT(grasp_swing, 1e-4 * rec.eps_grasp_before) << object << ": eps_grasp must react to the new estimate";
     // ... and eps_contact is below 1e-6 again within 0.5 s.
     EXPECT_GE(rec.recovery_s, 0.0) << object << " " << event_name(rec.event.type);
@@ -65,6 +70,33 @@ INSTANTIATE_TEST_SUITE_P(BuiltIn, Fig12EveryObject,
 TEST(Fig12, MeshFileGivenByPath) {
   auto model = load_model_with_object(test::default_config(), test::source_path("assets/objects/meshes/cube.gltf"));
   expect_fig12_converges(*model, model->default_object);
+}
+
+// The paper's planner (planner.trail_object 0) plans on the jumped object at once: eps_grasp rises
+// after the jump, and on the mug a pad that was on the outer wall lands inside the cup (the jump
+// of 3 cm is longer than the 5 mm wall is thick): the grasp ends without force closure. The
+// trailing copy keeps the pads on the side they were on.
+TEST(Fig12, WithoutTheTrailingCopyAJumpCanPutAPadThroughAThinWall) {
+  auto model = load_model(test::default_config());
+  Params paper = model->defaults;
+  paper.trail_object = 0.0;
+  for (const char* object : {"sphere", "box"}) {
+    const Fig12Run r = run_fig12(*model, object, paper);
+    ASSERT_EQ(r.report.recoveries.size(), 2u) << object;
+    const auto& jump = r.report.recoveries[0];
+    EXPECT_EQ(jump.event.type, EventType::ObjectJump);
+    EXPECT_GT(jump.eps_grasp_peak, jump.eps_grasp_before * 1.01) << object << ": eps_grasp rises after the jump";
+  }
+  const auto quality = [&](const Params& params) {
+    const Fig12Run r = run_fig12(*model, "mug", params);
+    return run_summary(*model, *r.session)["quality"];
+  };
+  const nlohmann::json trailing = quality(model->defaults);
+  EXPECT_TRUE(trailing["force_closure"].get<bool>()) << "the mug with the trailing copy";
+  EXPECT_LT(trailing["net_wrench_residual"].get<double>(), 0.05);
+  const nlohmann::json at_once = quality(paper);
+  EXPECT_FALSE(at_once["force_closure"].get<bool>()) << "the mug without the copy (if this passes, the jump no longer crosses the wall)";
+  EXPECT_GT(at_once["net_wrench_residual"].get<double>(), 0.1);
 }
 
 // The null-space term works: without it (gamma_g = 0) the final eps_grasp is higher.

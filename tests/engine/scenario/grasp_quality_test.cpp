@@ -41,12 +41,13 @@ struct Hand {
 };
 
 // Issue 14's target, not met yet (so disabled; run it with --gtest_also_run_disabled_tests for the
-// table). With the residual at 1000, the wrench margin, the null-space trust scale and patch
-// normals (docs/grasp-math.md 10c) fig12's optimum is a force-closure grasp with a higher
-// Ferrari-Canny epsilon than the contact term alone gives for every object and the three hands but
-// the mug with the default and the two-finger hand: from above, the pads enter the cup and end on
-// its inner wall and the handle. The unit normals of the three pads on the sphere sum to less than 0.1. eps_grasp itself
-// is not asserted lower: the two descents can end in different basins.
+// table). With the residual at 1000, the wrench margin, the null-space trust scale, patch normals
+// and the trailing copy (docs/grasp-math.md 10d) fig12's optimum is a force-closure grasp for
+// every object and the three hands, and its Ferrari-Canny epsilon is higher than the contact term
+// alone gives but for three rows: the default hand's sphere (0.2924 against 0.2929) and rock
+// (0.2861 against 0.2911), and the four-finger hand's rock (0.2071 against 0.2479). The unit
+// normals of the three pads on the sphere sum to less than 0.1. eps_grasp itself is not asserted
+// lower: the two descents can end in different basins.
 TEST(GraspQuality, DISABLED_Fig12EndsInForceClosureBetterThanWithoutTheNullSpace) {
   const Hand hands[] = {{"default", test::default_config()},
                         {"two_finger", test::data_path("config/two_finger.json")},
@@ -109,3 +110,25 @@ TEST(PaperProfile, Fig12AndLiftRunWithEveryDepartureOff) {
 
 }  // namespace
 }  // namespace graspd::engine
+
+namespace graspd::engine {
+namespace {
+
+// What of the target holds and runs in CI: with the default hand, fig12's null-space optimum is a
+// force-closure grasp on every built-in object, with a small net-wrench residual, and the three
+// pads on the sphere balance.
+TEST(GraspQuality, Fig12EndsInForceClosureOnEveryBuiltInObject) {
+  auto model = load_model(test::default_config());
+  for (int o = 0; o < static_cast<int>(model->objects.size()); ++o) {
+    const Fig12Quality with = run_fig12(*model, o, model->defaults);
+    const std::string& object = model->objects[static_cast<size_t>(o)].name;
+    EXPECT_TRUE(with.quality.force_closure) << object;
+    EXPECT_GT(with.quality.epsilon_l1, 0.1) << object;
+    EXPECT_LT(with.quality.net_wrench_residual, 0.05) << object;
+    if (object == "sphere") EXPECT_LT(with.normal_sum.norm(), 0.1) << "three pads on the sphere: the unit normals balance";
+  }
+}
+
+}  // namespace
+}  // namespace graspd::engine
+
