@@ -90,6 +90,58 @@ TEST(Planner, CompensationFollowsAMovingObject) {
   EXPECT_LT(worst, 1e-5);
 }
 
+// A jump faster than the palm's cap (3 cm in one tick; the cap is 0.6 mm a tick): a free hand
+// plans on a copy that trails the object by what the cap leaves pending, and reports its distances
+// against the object; the copy catches up in 3 cm / 0.6 mm = 50 ticks and merges exactly. A solid
+// hand (no free_hand) and planner.trail_object 0 plan on the jumped object at once.
+TEST(Planner, AFreeHandGraspsACopyThatTrailsAJump) {
+  auto m = load_model(test::default_config());
+  const ObjectModel object = test::every_shape()[0];
+  Pose object_pose;
+  object_pose.translation_m = {0.5, 0.0, 0.8};
+  const Vec3 jump(0.0, 0.03, 0.0);
+  struct Outcome {
+    double planned_contact_after_jump = 0, reported_contact_after_jump = 0;
+    int ticks_to_merge = -1;
+  };
+  auto run = [&](bool free_hand, double trail) {
+    Params p = m->defaults;
+    p.trail_object = trail;
+    PlannerData data;
+    resize_planner(*m, data);
+    data.free_hand = free_hand;
+    HandConfiguration q = start_near(*m, object_pose);
+    Pose pose = object_pose;
+    for (int i = 0; i < 1500; ++i) plan_step(*m, p, object, pose, Vec6::Zero(), q, data);
+    EXPECT_LT(data.evaluation.contact, 1e-6);
+    Vec6 dc = Vec6::Zero();
+    dc.head<3>() = jump;
+    pose.translation_m += jump;
+    plan_step(*m, p, object, pose, dc, q, data);
+    Outcome o;
+    o.reported_contact_after_jump = data.evaluation.contact;
+    o.planned_contact_after_jump = contact_evaluation(data.contacts.distance_m, data.distance_target_m, p.contact_weight);
+    for (int i = 1; i < 200 && o.ticks_to_merge < 0; ++i) {
+      plan_step(*m, p, object, pose, Vec6::Zero(), q, data);
+      if (data.pending_object_twist.isZero(0.0)) o.ticks_to_merge = i + 1;
+    }
+    EXPECT_EQ(data.reported_distance_m, data.contacts.distance_m) << "merged: the copy is the object";
+    return o;
+  };
+  const Outcome trailing = run(true, 1.0);
+  // The copy is where the hand can follow to: its contacts stay closed (the 0.6 mm of this tick),
+  // while the distances to the object (reported) open by the jump.
+  EXPECT_LT(trailing.planned_contact_after_jump, 1e-6);
+  EXPECT_GT(trailing.reported_contact_after_jump, 1e-5);
+  EXPECT_GE(trailing.ticks_to_merge, 50);
+  EXPECT_LE(trailing.ticks_to_merge, 51);  // the last share may round to a remainder of 1e-19 m
+  for (const auto& [free_hand, trail] : {std::pair{false, 1.0}, std::pair{true, 0.0}}) {
+    const Outcome at_once = run(free_hand, trail);
+    EXPECT_EQ(at_once.planned_contact_after_jump, at_once.reported_contact_after_jump) << free_hand << " " << trail;
+    EXPECT_GT(at_once.planned_contact_after_jump, 1e-5);
+  }
+}
+
 // The clearance spheres cover the collision geometry of the palm and the finger links: every point
 // on a link cylinder's axis lies within a sphere radius of a sphere of that link, except at a pad,
 // whose spheres are left to the contact term.
