@@ -547,12 +547,23 @@ ConvexHull convex_hull_impl(const std::vector<Vec3>& points, std::vector<int>* s
 
 double hull_volume(const ConvexHull& h) { return solid_moments(h.vertices_m, h.triangles).volume; }
 
-/// Signed distance of x to a convex hull's solid, at most its true value: the largest plane
-/// distance (exact inside; outside, at most the distance).
-double hull_plane_bound(const ConvexHull& h, const Vec3& x) {
-  double s = -kInf;
-  for (std::size_t k = 0; k < h.plane_normals.size(); ++k) s = std::max(s, h.plane_normals[k].dot(x) - h.plane_offsets_m[k]);
-  return s;
+/// Whether x lies deeper than `depth_m` inside every plane of h (the largest plane distance, a
+/// lower bound of the signed distance, is below -depth_m), stopping at the first plane that it
+/// does not.
+bool deep_inside_hull(const ConvexHull& h, const Vec3& x, double depth_m) {
+  for (std::size_t k = 0; k < h.plane_normals.size(); ++k)
+    if (h.plane_normals[k].dot(x) - h.plane_offsets_m[k] >= -depth_m) return false;
+  return true;
+}
+
+/// Whether the probe point lies inside part j of c, deeper than `depth_m`: parts whose bounding
+/// sphere (when c has them) does not hold the probe are answered without their planes.
+bool probe_inside_part(const ConvexParts& c, std::size_t j, const Vec3& probe, double depth_m) {
+  if (c.part_spheres_m.size() == c.parts.size()) {
+    const Eigen::Vector4d& ball = c.part_spheres_m[j];
+    if ((probe - ball.head<3>()).squaredNorm() > ball[3] * ball[3]) return false;  // outside the sphere, so the part
+  }
+  return deep_inside_hull(c.parts[j], probe, depth_m);
 }
 
 }  // namespace
@@ -603,7 +614,7 @@ SurfacePoint nearest_surface_point_parts(const ConvexParts& c, const Vec3& x) {
       const Vec3 probe = o + epsilon * part.plane_normals[k];
       bool covered = false;
       for (std::size_t j = 0; j < n && !covered; ++j)
-        covered = j != i && hull_plane_bound(c.parts[j], probe) < -0.5 * epsilon;
+        covered = j != i && probe_inside_part(c, j, probe, 0.5 * epsilon);
       if (covered) continue;
       best_d = d;
       const Vec3 normal = interior || d <= epsilon ? part.plane_normals[k] : Vec3((o - x) / d);
