@@ -34,7 +34,7 @@ void add_segment_spheres(int link, const Pose& link_T_geometry, const Vec3& axis
 
 }  // namespace
 
-std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model) {
+std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model, bool keep_pad_spheres) {
   const RobotModel& robot = model.robot;
   std::vector<int> links{model.hand.palm_link};
   for (int j : model.hand.subtree_joints) links.push_back(robot.joints[j].child_link);
@@ -78,7 +78,7 @@ std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model) {
       for (std::size_t i = first; i < out.size();) {
         ClearanceSphere& s = out[i];
         s.on_pad_link = true;
-        if ((s.centre_link_m - pad.position_link_m).norm() < s.radius_m + 0.5 * pad.radius_m) {
+        if (!keep_pad_spheres && (s.centre_link_m - pad.position_link_m).norm() < s.radius_m + 0.5 * pad.radius_m) {
           out.erase(out.begin() + static_cast<std::ptrdiff_t>(i));
         } else {
           ++i;
@@ -141,12 +141,21 @@ void resize_planner(const Model& model, PlannerData& data) {
   data.pending_object_twist.setZero();
   if (n > kMaxPlannerColumns) throw std::invalid_argument("planner: more hand columns than kMaxPlannerColumns");
   data.clearance_spheres = hand_clearance_spheres(model);
-  for (ClearanceSphere& s : data.clearance_spheres) {
-    s.columns = 0;
-    for (int c = 0; c < model.finger_dof_count(); ++c)
-      for (int j : data.joints_below_theta[static_cast<size_t>(c)])
-        if (robot.joints[j].child_link == s.link) s.columns |= 1u << c;
+  data.approach_spheres = hand_clearance_spheres(model, true);
+  for (const PadModel& pad : model.hand.pads) {
+    ClearanceSphere s;
+    s.link = pad.link;
+    s.centre_link_m = pad.position_link_m;
+    s.on_pad_link = true;
+    data.approach_spheres.push_back(s);
   }
+  for (auto* spheres : {&data.clearance_spheres, &data.approach_spheres})
+    for (ClearanceSphere& s : *spheres) {
+      s.columns = 0;
+      for (int c = 0; c < model.finger_dof_count(); ++c)
+        for (int j : data.joints_below_theta[static_cast<size_t>(c)])
+          if (robot.joints[j].child_link == s.link) s.columns |= 1u << c;
+    }
   data.clearance_J.setZero(kMaxClearanceRows, n);
   data.clearance_rhs.setZero(kMaxClearanceRows);
   data.clearance_gap.setZero(kMaxClearanceRows);
@@ -381,6 +390,43 @@ void solve_clearance(int rows, int n, PlannerData& data) {
   data.step += data.clearance_fix;
 }
 
+/// The row of a sphere at `centre`, `gap` above the object along `normal` (world), within its
+/// zone: added when the gap is below `margin` or the step closes it faster than an exponential
+/// approach at gamma_c.
+void add_row_when_closing(const Model& model, const Params& params, const ClearanceSphere& sphere, const Vec3& centre,
+                          const Vec3& normal, double gap, double margin, const Vec3& palm, PlannerData& data,
+                          int& rows) {
+  const int m_theta = model.finger_dof_count();
+  const int n = m_theta + 6;
+  ClearanceRow row(n);
+  clearance_row(model, sphere, centre, normal, palm, params.length_scale_m, m_theta, data, row);
+  const double wanted = params.gamma_c_per_s * (margin - gap) * params.dt_s;
+  if (gap >= margin && row.dot(data.step.transpose()) >= wanted) return;  // not closing in too fast
+  add_clearance_row(row, wanted, gap - margin, n, rows, data);
+}
+
+/// The rows of the approach obstacle (PlannerData::approach_obstacle): every clearance sphere and
+/// every pad kApproachObstacleShare * approach.clearance_m off the real object, while the contact
+/// term closes on the copy that comes down onto it.
+void add_approach_obstacle_rows(const Model& model, const Params& params, const ObjectModel& object,
+                                const Vec3& palm, PlannerData& data, int& rows) {
+  const double margin = kApproachObstacleShare * params.approach_clearance_m;
+  const DistanceBound bound(object.shape);
+  const ClearanceReach reach{data.world_T_approach_obstacle, data.world_T_approach_obstacle.inverse(), bound,
+                             bound.radius_m + kClearanceZone_m + margin};
+  for (const ClearanceSphere& sphere : data.approach_spheres) {
+    const Vec3 centre = reach.centre(data, sphere);
+    if (!reach.in_reach(sphere, centre)) continue;
+    const Vec3 x = reach.object_T_world * centre;
+    if (bound.useful && bound.lower(x) - sphere.radius_m >= margin + kClearanceZone_m) continue;
+    const SurfacePoint sp = nearest_surface_point(object.shape, x);
+    const double gap = sp.signed_distance_m - sphere.radius_m;
+    if (gap >= margin + kClearanceZone_m) continue;
+    add_row_when_closing(model, params, sphere, centre, data.world_T_approach_obstacle.rotation * sp.normal, gap,
+                         margin, palm, data, rows);
+  }
+}
+
 /// The link-clearance task, above the contact and null-space terms: every clearance sphere whose
 /// gap to the object is below its margin (or closing in on it faster than an exponential approach
 /// at gamma_c) gets a row d(gap)/dq; the step is changed within the least norm so that each row
@@ -391,7 +437,6 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
                           const Pose& world_T_object, const HandConfiguration& q, PlannerData& data) {
   const auto m_theta = static_cast<int>(q.theta_rad.size());
   const int n = m_theta + 6;
-  const double L = params.length_scale_m, dt = params.dt_s;
   const DistanceBound bound(object.shape);
   const double reach_m = bound.radius_m + kClearanceZone_m + params.link_clearance_m;
   const ClearanceReach reach{world_T_object, world_T_object.inverse(), bound, reach_m};
@@ -413,13 +458,10 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
     const double gap = sp.signed_distance_m - sphere.radius_m;
     if (!sphere.on_pad_link) data.clearance_min_gap_m = std::min(data.clearance_min_gap_m, gap);
     if (gap >= margin + kClearanceZone_m) continue;
-    const Vec3 normal = world_T_object.rotation * sp.normal;
-    ClearanceRow row(n);
-    clearance_row(model, sphere, centre, normal, palm, L, m_theta, data, row);
-    const double wanted = params.gamma_c_per_s * (margin - gap) * dt;
-    if (gap >= margin && row.dot(data.step.transpose()) >= wanted) continue;  // not closing in too fast
-    add_clearance_row(row, wanted, gap - margin, n, rows, data);
+    add_row_when_closing(model, params, sphere, centre, world_T_object.rotation * sp.normal, gap, margin, palm, data,
+                         rows);
   }
+  if (data.approach_obstacle) add_approach_obstacle_rows(model, params, object, palm, data, rows);
   data.clearance_rows = rows;
   if (rows == 0) return;
   solve_clearance(rows, n, data);

@@ -93,6 +93,16 @@ struct PlannerData {
   /// sideways off a cylinder, measured. A physical hand sets it; the paper's free hand does not.
   bool null_space_scaled = false;
   std::vector<ClearanceSphere> clearance_spheres;
+  /// The approach obstacle's spheres: every link's, those at the pads too, and the pads as
+  /// spheres of radius 0 (against the object the planner grasps, the pads are the contact term's).
+  std::vector<ClearanceSphere> approach_spheres;
+  /// A physical approach grasps the virtual copy while the real object stands in the hand's way:
+  /// the copy comes down onto it, and fingers that wrap the copy sweep into the real object (a
+  /// long-fingered hand's fingertips, below the copy's equator, hit a sphere's top and roll it
+  /// away). While set, the link-clearance task also keeps every clearance sphere and every pad
+  /// kApproachObstacleShare * approach.clearance_m off the object at `world_T_approach_obstacle`.
+  bool approach_obstacle = false;
+  Pose world_T_approach_obstacle;
   ClearanceMatrix clearance_J;        ///< rows: d(gap)/dq of the active spheres (dimensionless q)
   ClearanceVector clearance_rhs;      ///< the gap change each active row asks for this step
   ClearanceVector clearance_gap;      ///< scratch
@@ -102,8 +112,12 @@ struct PlannerData {
   Eigen::VectorXd clearance_fix;      ///< scratch: n
 };
 
-/// The clearance spheres of a model's hand (palm and finger links), for PlannerData.
-std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model);
+/// The clearance spheres of a model's hand (palm and finger links), for PlannerData: without the
+/// spheres at a pad (the contact term's business), unless `keep_pad_spheres`.
+std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model, bool keep_pad_spheres = false);
+/// The share of approach.clearance_m that the hand keeps off the approach obstacle (the real
+/// object during the approach): the pads arrive at the full clearance when the copy merges.
+inline constexpr double kApproachObstacleShare = 0.5;
 
 void resize_planner(const Model& model, PlannerData& data);
 

@@ -61,6 +61,14 @@ void plan(const Model& model, SessionData& d) {
   Vec6 dc = twist_between(d.grasp_target, target);  // dc_real + dc_virtual, Eqn (29)
   d.grasp_target = target;
   if (phys) physical_targets(model, d, *phys, target, dc);
+  // While the copy comes down onto the real object, the hand keeps off the real one, until the
+  // copy is within the approach clearance of it (then the clearance the pads keep from the copy
+  // is about the one they keep from the real object, and the closing takes over). The paper's
+  // approach (approach.clearance_m 0, --profile paper) grasps the copy alone.
+  d.planner.approach_obstacle =
+      phys && d.virtual_object.active && d.params.approach_clearance_m > 0.0 &&
+      (target.translation_m - d.world_T_object_belief.translation_m).norm() > d.params.approach_clearance_m;
+  d.planner.world_T_approach_obstacle = d.world_T_object_belief;
   // The state this tick reports is the one the planner evaluated, before its step.
   d.hand_reported.world_T_palm = d.hand.world_T_palm;
   d.hand_reported.theta_rad = d.hand.theta_rad;
