@@ -409,9 +409,8 @@ void add_row_when_closing(const Model& model, const Params& params, const Cleara
 /// every pad kApproachObstacleShare * approach.clearance_m off the real object, while the contact
 /// term closes on the copy that comes down onto it.
 void add_approach_obstacle_rows(const Model& model, const Params& params, const ObjectModel& object,
-                                const Vec3& palm, PlannerData& data, int& rows) {
+                                const DistanceBound& bound, const Vec3& palm, PlannerData& data, int& rows) {
   const double margin = kApproachObstacleShare * params.approach_clearance_m;
-  const DistanceBound bound(object.shape);
   const ClearanceReach reach{data.world_T_approach_obstacle, data.world_T_approach_obstacle.inverse(), bound,
                              bound.radius_m + kClearanceZone_m + margin};
   for (const ClearanceSphere& sphere : data.approach_spheres) {
@@ -461,7 +460,7 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
     add_row_when_closing(model, params, sphere, centre, world_T_object.rotation * sp.normal, gap, margin, palm, data,
                          rows);
   }
-  if (data.approach_obstacle) add_approach_obstacle_rows(model, params, object, palm, data, rows);
+  if (data.approach_obstacle) add_approach_obstacle_rows(model, params, object, bound, palm, data, rows);
   data.clearance_rows = rows;
   if (rows == 0) return;
   solve_clearance(rows, n, data);
