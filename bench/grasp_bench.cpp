@@ -84,6 +84,18 @@ void BM_GraspQualityHull(benchmark::State& state) {
 }
 BENCHMARK(BM_GraspQualityHull)->Arg(4)->Arg(8)->Unit(benchmark::kMicrosecond);
 
+// What the summary computes by default (quality.linf 0): the L1 hull, its epsilon and volume.
+// Arg: cone edges (8: the old default; 16: the default, docs/grasp-math.md section 6).
+void BM_GraspQualityL1(benchmark::State& state) {
+  auto& f = fixture();
+  const FrictionModel friction{0.5, static_cast<int>(state.range(0)), 0.001, false};
+  for (auto _ : state) {
+    GraspQuality q = grasp_quality(f.session->planner.contacts, f.session->grasp_target.translation_m, f.object->rho_m, friction);
+    benchmark::DoNotOptimize(q);
+  }
+}
+BENCHMARK(BM_GraspQualityL1)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
+
 // The net-wrench residual (Wolfe's min-norm point), as every tick computes it.
 void BM_NetWrenchResidual(benchmark::State& state) {
   auto& f = fixture();

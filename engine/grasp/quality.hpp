@@ -21,7 +21,7 @@ namespace graspd::engine {
 /// The contact model of the measures.
 struct FrictionModel {
   double mu = 0.5;              ///< Coulomb coefficient of the cones
-  int cone_edges = 8;           ///< edges of the pyramid that approximates each cone (>= 3)
+  int cone_edges = 16;          ///< edges of the pyramid that approximates each cone (>= 3)
   double torsion_m = 0.0;       ///< soft finger: |moment about n| <= torsion_m * f_n (0: hard point contact)
   bool linf = true;             ///< also the L-infinity epsilon (a Minkowski sum: the dearest measure)
 };

@@ -62,7 +62,7 @@ struct Params {
 
   // Classic quality measures (engine/grasp/quality.hpp).
   double quality_friction = 0.5;         ///< Coulomb coefficient of the cones
-  double quality_cone_edges = 8;         ///< edges of each cone's pyramid
+  double quality_cone_edges = 16;        ///< edges of each cone's pyramid
   double quality_torsion_m = 0.001;      ///< soft-finger torsional friction (m); 0: hard point contacts
   double quality_linf = 0;               ///< 1: the summary also has the L-infinity epsilon (dear: see docs/grasp-math.md)
 

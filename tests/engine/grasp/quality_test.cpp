@@ -3,10 +3,16 @@
 // cannot be in equilibrium.
 #include "engine/grasp/quality.hpp"
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
+
+#include "engine/model/params.hpp"
 
 namespace graspd::engine {
 namespace {
@@ -201,6 +207,42 @@ TEST(Quality, UnstableGraspsHaveEpsilonZero) {
   // cannot balance without friction: the residual is the distance to the segment's nearest point.
   const ContactState fan = on_sphere(0.03, {Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)});
   EXPECT_NEAR(net_wrench_residual(fan, Vec3::Zero(), 0.03), std::sqrt(0.5), 1e-12);
+}
+
+TEST(Quality, TheDefaultPyramidReadsEpsilonWithinTwoPercentWhateverItsTangents) {
+  // A circular cone has no preferred tangent; its inscribed pyramid of N edges does: the edges
+  // start from a tangent basis picked from the normal's world components, so turning a grasp as a
+  // whole turns its pyramids against it and moves its epsilon, though the grasp is the same. With
+  // one basis the 8 edges are among the 16 and the 16 among the 32 (angles 2 pi j / N), so the
+  // hulls nest and epsilon can only grow with N; the finer the pyramid, the less a turn moves it.
+  // Three equatorial pads on a sphere, turned 40 times at random: the default N keeps the spread
+  // within 2% (the tables compare grasps 0.2-3% apart, docs/grasp-math.md section 6); 8 did not.
+  const double r = 0.03, mu = 0.5;
+  const int default_edges = static_cast<int>(Params{}.quality_cone_edges);
+  EXPECT_GE(default_edges, 16);
+  const std::array<int, 3> edges = {8, 16, 32};
+  std::array<double, 3> low{1e9, 1e9, 1e9}, high{0, 0, 0};
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int turn = 0; turn < 40; ++turn) {
+    const Eigen::Quaterniond q = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    std::vector<Vec3> dirs = equator(3);
+    for (Vec3& d : dirs) d = q * d;
+    const ContactState c = on_sphere(r, dirs);
+    std::array<double, 3> eps{};
+    for (size_t i = 0; i < edges.size(); ++i) {
+      const GraspQuality quality = grasp_quality(c, Vec3::Zero(), r, FrictionModel{mu, edges[i], 0.0, false});
+      ASSERT_TRUE(quality.force_closure) << edges[i];
+      eps[i] = quality.epsilon_l1;
+      low[i] = std::min(low[i], eps[i]);
+      high[i] = std::max(high[i], eps[i]);
+    }
+    EXPECT_LE(eps[0], eps[1] + 1e-12) << "nested pyramids: 8 edges inside 16";
+    EXPECT_LE(eps[1], eps[2] + 1e-12) << "nested pyramids: 16 edges inside 32";
+  }
+  EXPECT_LT(low[0] / high[0], 0.97) << "8 edges: a turn of the whole grasp moves epsilon by more than 3%";
+  EXPECT_GE(low[1] / high[1], 0.98) << "16 edges: within 2%";
+  EXPECT_GE(low[2] / high[2], 0.99) << "32 edges: within 1%";
 }
 
 }  // namespace
