@@ -37,18 +37,31 @@ void tangent_basis(const Vec3& n, Vec3& t1, Vec3& t2) {
   t2 = Vec3(b, 1.0 - n.y() * n.y() * a, -n.y());
 }
 
+/// A sample's normal, weighted by how far outside the surface it lies: 1 from the lift up, falling
+/// to 0 at the surface and 0 inside. Inside a shape the nearest-point normal jumps between faces
+/// (where two faces are equally near), so a sample that a tilted pad's ring dips below the surface
+/// fades out instead of flipping the mean.
+Vec3 weighted_sample_normal(const Shape& shape, const Vec3& p, double lift_m) {
+  const SurfacePoint s = nearest_surface_point(shape, p);
+  return std::clamp(s.signed_distance_m / lift_m, 0.0, 1.0) * s.normal;
+}
+
 }  // namespace
 
 Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, double patch_radius_m) {
   constexpr int kRing = 6;
   Vec3 t1, t2;
   tangent_basis(pad_normal, t1, t2);
-  const Vec3 centre = x_m - 0.5 * patch_radius_m * pad_normal;
-  Vec3 sum = nearest_surface_point(shape, centre).normal;
+  // Lifted r / 2 off the surface, not off the pad point: a pad pressed into the surface (a grip
+  // aims grip.search_depth_m in) keeps its samples as far out as a pad on it.
+  const double depth = std::max(0.0, -nearest_surface_point(shape, x_m).signed_distance_m);
+  const double lift = 0.5 * patch_radius_m;
+  const Vec3 centre = x_m - (lift + depth) * pad_normal;
+  Vec3 sum = weighted_sample_normal(shape, centre, lift);
   for (int j = 0; j < kRing; ++j) {
     const double angle = 2.0 * M_PI * j / kRing;
     const Vec3 p = centre + patch_radius_m * (std::cos(angle) * t1 + std::sin(angle) * t2);
-    sum += nearest_surface_point(shape, p).normal;
+    sum += weighted_sample_normal(shape, p, lift);
   }
   const double length = sum.norm();
   return length > 1e-12 ? Vec3(sum / length) : nearest_surface_point(shape, x_m).normal;

@@ -28,11 +28,14 @@ void set_patch_radii(const Model& model, double scale, ContactState& contacts);
 
 /// The mean outward normal (unit, shape frame) over a pad's contact patch: the normals of the
 /// nearest surface points of seven points, the patch centre and six around it on a circle of
-/// `patch_radius_m`, all lifted `patch_radius_m / 2` behind the pad point `x_m` against the pad's
-/// outward normal `pad_normal` (shape frame). On a face away from its edges it is the face normal;
+/// `patch_radius_m`, all lifted `patch_radius_m / 2` (plus the pad point's depth when it lies inside)
+/// behind the pad point `x_m` against the pad's outward normal `pad_normal` (shape frame). On a face away from its edges it is the face normal;
 /// where the patch overhangs an edge it turns towards the other face as the overhang grows, so a
-/// pad sliding over an edge sees its normal turn instead of jump. The ring's tangents come from the
-/// pad normal continuously (Frisvad's basis). Allocation free.
+/// pad sliding over an edge sees its normal turn instead of jump. Each sample's normal is weighted
+/// by its distance outside the surface over the lift (at most 1; 0 inside): the ring of a pad
+/// tilted more than 30 degrees off the surface dips inside, where the nearest-point normal jumps
+/// between faces, and such a sample fades out instead. The ring's tangents come from the pad normal
+/// continuously (Frisvad's basis). Allocation free.
 Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, double patch_radius_m);
 
 /// Whether n_k is the patch normal on this shape: a positive radius and a shape with edges (a box,

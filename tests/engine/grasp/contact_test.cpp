@@ -227,6 +227,32 @@ TEST(PatchNormal, TurnsSmoothlyOverABoxEdgeAndIsTheFaceNormalOnAFace) {
   EXPECT_LT(angle_rad(at_edge, ex + ey), 0.05);
 }
 
+// The same slide with the pad tilted 40 degrees further (about the edge's axis), as a pad the
+// null space has rolled off the surface: its ring dips r sin 40 = 0.64 r, below the patch's lift of
+// r / 2, so two samples lie inside the box. Inside, the nearest face is whichever is nearer, and
+// near the edge it flips from +x to +y at once; those samples fade out as they near the surface
+// instead, so the patch normal still turns by at most a few degrees per 0.1 mm, and on the face
+// it is the face normal.
+TEST(PatchNormal, ATiltedPadsNormalTurnsSmoothlyWhereItsRingDipsInside) {
+  const Shape box = Box{Vec3(0.03, 0.03, 0.03)};
+  const double r = 0.008, off = 1e-4, tilt = 40.0 * M_PI / 180.0;
+  for (const double sign : {1.0, -1.0}) {
+    Vec3 previous = Vec3::Zero();
+    double largest_step = 0.0;
+    for (int i = 0; i <= 400; ++i) {
+      const double s = -0.02 + 1e-4 * i + 0.5e-4;
+      const Vec3 x = s < 0 ? Vec3(0.03 + off, 0.03 + s, 0.0) : Vec3(0.03 - s, 0.03 + off, 0.0);
+      const double phi = 0.5 * M_PI * std::clamp((s + r) / (2.0 * r), 0.0, 1.0) + sign * tilt;
+      const Vec3 n = patch_normal(box, x, -Vec3(std::cos(phi), std::sin(phi), 0.0), r);
+      EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+      if (s <= -2.0 * r) EXPECT_LT(angle_rad(n, Vec3::UnitX()), 1e-9) << s;  // the ring over the +x face
+      if (i > 0) largest_step = std::max(largest_step, angle_rad(n, previous));
+      previous = n;
+    }
+    EXPECT_LT(largest_step, 5.0 * M_PI / 180.0) << "tilt " << sign * 40 << " degrees";
+  }
+}
+
 // On smooth shapes n_k stays the normal at the nearest point (continuous already); edged shapes
 // use the patch only with a positive radius.
 TEST(PatchNormal, SmoothShapesAndAZeroRadiusKeepThePointNormal) {

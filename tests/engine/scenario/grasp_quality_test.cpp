@@ -40,15 +40,14 @@ struct Hand {
   std::string config;
 };
 
-// Issue 14's target, not met yet (so disabled; run it with --gtest_also_run_disabled_tests for the
-// table). With the residual at 1000, the wrench margin, the null-space trust scale, patch normals
-// and the trailing copy (docs/grasp-math.md 10d) fig12's optimum is a force-closure grasp for
-// every object and the three hands, and its Ferrari-Canny epsilon is higher than the contact term
-// alone gives but for three rows: the default hand's sphere (0.2924 against 0.2929) and rock
-// (0.2861 against 0.2911), and the four-finger hand's rock (0.2071 against 0.2479). The unit
-// normals of the three pads on the sphere sum to less than 0.1. eps_grasp itself is not asserted
-// lower: the two descents can end in different basins.
-TEST(GraspQuality, DISABLED_Fig12EndsInForceClosureBetterThanWithoutTheNullSpace) {
+// Issue 14's target: fig12's null-space optimum is a force-closure grasp for every built-in object
+// and the three hands, with a Ferrari-Canny epsilon higher than the contact term alone gives, and
+// the three pads' unit normals on the sphere sum to less than 0.1 (docs/grasp-math.md 10e: it
+// holds since the patch normal stopped counting samples inside the object). eps_grasp itself is
+// not asserted lower: the two descents can end in different basins. The two-finger rows are near
+// ties at the soft-finger torsion's cap (0.03333 against 0.03332 on the sphere); the runs are
+// deterministic, so the test is too.
+TEST(GraspQuality, Fig12EndsInForceClosureBetterThanWithoutTheNullSpace) {
   const Hand hands[] = {{"default", test::default_config()},
                         {"two_finger", test::data_path("config/two_finger.json")},
                         {"four_finger", test::data_path("config/four_finger.json")}};
