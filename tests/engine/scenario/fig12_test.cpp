@@ -43,8 +43,8 @@ void expect_fig12_converges(const Model& model, const std::string& object) {
     const double grasp_swing = std::max(rec.eps_grasp_peak - rec.eps_grasp_before, rec.eps_grasp_before - rec.eps_grasp_low);
     // The 3 cm jump is faster than the palm's cap: the planner grasps a copy that trails the
     // object (planner.trail_object), so the pads keep the side of the surface they were on and
-    // the grasp stays as good (without the copy, eps_grasp peaks at 2.6e4 on the mug and ends at
-    // 156: a pad lands inside the cup, Fig12.WithoutTheTrailingCopy...).
+    // the grasp stays as good (without the copy, eps_grasp peaks at 1.5e4 on the mug: a pad lands
+    // inside the cup, Fig12.WithoutTheTrailingCopy...).
     if (rec.event.type == EventType::ObjectJump) {
       EXPECT_LT(rec.eps_grasp_peak, rec.eps_grasp_before * 10) << object << ": the grasp is kept through the jump";
       EXPECT_LT(r.report.recoveries[1].eps_grasp_before, rec.eps_grasp_before * 1.25) << object << ": and as good after it";
@@ -74,8 +74,10 @@ TEST(Fig12, MeshFileGivenByPath) {
 
 // The paper's planner (planner.trail_object 0) plans on the jumped object at once: eps_grasp rises
 // after the jump, and on the mug a pad that was on the outer wall lands inside the cup (the jump
-// of 3 cm is longer than the 5 mm wall is thick): the grasp ends without force closure. The
-// trailing copy keeps the pads on the side they were on.
+// of 3 cm is longer than the 5 mm wall is thick): eps_grasp peaks at 1.5e4, against 5.1 with the
+// trailing copy, which keeps the pads on the side they were on. Since the patch normals stopped
+// counting samples inside the object (docs/grasp-math.md 5c), the grasp without the copy recovers
+// from it and also ends in force closure (residual 0.004; it ended out of closure before).
 TEST(Fig12, WithoutTheTrailingCopyAJumpCanPutAPadThroughAThinWall) {
   auto model = load_model(test::default_config());
   Params paper = model->defaults;
@@ -87,16 +89,17 @@ TEST(Fig12, WithoutTheTrailingCopyAJumpCanPutAPadThroughAThinWall) {
     EXPECT_EQ(jump.event.type, EventType::ObjectJump);
     EXPECT_GT(jump.eps_grasp_peak, jump.eps_grasp_before * 1.01) << object << ": eps_grasp rises after the jump";
   }
-  const auto quality = [&](const Params& params) {
-    const Fig12Run r = run_fig12(*model, "mug", params);
-    return run_summary(*model, *r.session)["quality"];
-  };
-  const nlohmann::json trailing = quality(model->defaults);
-  EXPECT_TRUE(trailing["force_closure"].get<bool>()) << "the mug with the trailing copy";
-  EXPECT_LT(trailing["net_wrench_residual"].get<double>(), 0.05);
-  const nlohmann::json at_once = quality(paper);
-  EXPECT_FALSE(at_once["force_closure"].get<bool>()) << "the mug without the copy (if this passes, the jump no longer crosses the wall)";
-  EXPECT_GT(at_once["net_wrench_residual"].get<double>(), 0.1);
+  const Fig12Run trailing = run_fig12(*model, "mug", model->defaults);
+  const Fig12Run at_once = run_fig12(*model, "mug", paper);
+  ASSERT_EQ(trailing.report.recoveries.size(), 2u);
+  ASSERT_EQ(at_once.report.recoveries.size(), 2u);
+  const auto& kept = trailing.report.recoveries[0];
+  const auto& crossed = at_once.report.recoveries[0];
+  EXPECT_LT(kept.eps_grasp_peak, 2.0 * kept.eps_grasp_before) << "the mug with the trailing copy";
+  EXPECT_GT(crossed.eps_grasp_peak, 100.0 * crossed.eps_grasp_before) << "the mug without the copy: a pad across the wall";
+  const nlohmann::json quality = run_summary(*model, *trailing.session)["quality"];
+  EXPECT_TRUE(quality["force_closure"].get<bool>()) << "the mug with the trailing copy";
+  EXPECT_LT(quality["net_wrench_residual"].get<double>(), 0.05);
 }
 
 // The null-space term works: without it (gamma_g = 0) the final eps_grasp is higher.
