@@ -46,15 +46,15 @@ Vec3 weighted_sample_normal(const Shape& shape, const Vec3& p, double lift_m) {
   return std::clamp(s.signed_distance_m / lift_m, 0.0, 1.0) * s.normal;
 }
 
-}  // namespace
-
-Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, double patch_radius_m) {
+/// patch_normal, given the nearest surface point of the pad point (its caller has it already).
+Vec3 patch_normal_from(const Shape& shape, const Vec3& x_m, const SurfacePoint& at_x, const Vec3& pad_normal,
+                       double patch_radius_m) {
   constexpr int kRing = 6;
   Vec3 t1, t2;
   tangent_basis(pad_normal, t1, t2);
   // Lifted r / 2 off the surface, not off the pad point: a pad pressed into the surface (a grip
   // aims grip.search_depth_m in) keeps its samples as far out as a pad on it.
-  const double depth = std::max(0.0, -nearest_surface_point(shape, x_m).signed_distance_m);
+  const double depth = std::max(0.0, -at_x.signed_distance_m);
   const double lift = 0.5 * patch_radius_m;
   const Vec3 centre = x_m - (lift + depth) * pad_normal;
   Vec3 sum = weighted_sample_normal(shape, centre, lift);
@@ -64,7 +64,13 @@ Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, d
     sum += weighted_sample_normal(shape, p, lift);
   }
   const double length = sum.norm();
-  return length > 1e-12 ? Vec3(sum / length) : nearest_surface_point(shape, x_m).normal;
+  return length > 1e-12 ? Vec3(sum / length) : at_x.normal;
+}
+
+}  // namespace
+
+Vec3 patch_normal(const Shape& shape, const Vec3& x_m, const Vec3& pad_normal, double patch_radius_m) {
+  return patch_normal_from(shape, x_m, nearest_surface_point(shape, x_m), pad_normal, patch_radius_m);
 }
 
 bool uses_patch_normal(const Shape& shape, double patch_radius_m) {
@@ -85,7 +91,7 @@ void update_object_contact(const ObjectModel& object, const Pose& world_T_object
     return;
   }
   const Vec3 pad_normal_object = world_T_object.rotation.transpose() * contacts.pad_normal_world.col(k);
-  const Vec3 n = patch_normal(object.shape, x_object, pad_normal_object, r);
+  const Vec3 n = patch_normal_from(object.shape, x_object, s, pad_normal_object, r);
   contacts.object_normal_world.col(k) = world_T_object.rotation * n;
   // l_k = n_k . (x_k - o_k), Eqn (19) (x_k - o_k lies along the normal at o_k): the distance along
   // the patch normal, as G's row measures it. Where the two normals are more than 60 degrees apart
