@@ -72,19 +72,13 @@ std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model, bool kee
       }
       // Other shapes (meshes, ellipsoids) on hand links are not covered.
     }
-    // On a pad's link, the spheres at the pad are the pad's (the contact term's) business.
-    for (const PadModel& pad : model.hand.pads) {
-      if (pad.link != link) continue;
-      for (std::size_t i = first; i < out.size();) {
-        ClearanceSphere& s = out[i];
-        s.on_pad_link = true;
-        if (!keep_pad_spheres && (s.centre_link_m - pad.position_link_m).norm() < s.radius_m + 0.5 * pad.radius_m) {
-          out.erase(out.begin() + static_cast<std::ptrdiff_t>(i));
-        } else {
-          ++i;
-        }
-      }
-    }
+    // A pad's link is the contact term's business, the whole link: a finger that touches the
+    // object beside its pad (a rounded fingertip, a phalanx lying along a face) touches where the
+    // pad's sensor feels it, and rows that pushed the rest of the link off held the pad back and
+    // took the rows the other links need (docs/grasp-math.md 7e).
+    const bool carries_pad = std::any_of(model.hand.pads.begin(), model.hand.pads.end(),
+                                         [link](const PadModel& pad) { return pad.link == link; });
+    if (carries_pad && !keep_pad_spheres) out.resize(first);
   }
   return out;
 }
@@ -146,7 +140,6 @@ void resize_planner(const Model& model, PlannerData& data) {
     ClearanceSphere s;
     s.link = pad.link;
     s.centre_link_m = pad.position_link_m;
-    s.on_pad_link = true;
     data.approach_spheres.push_back(s);
   }
   for (auto* spheres : {&data.clearance_spheres, &data.approach_spheres})
@@ -324,7 +317,6 @@ std::size_t seed_clearance_gap(const ObjectModel& object, const ClearanceReach& 
   double seed_lower = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < data.clearance_spheres.size(); ++i) {
     const ClearanceSphere& sphere = data.clearance_spheres[i];
-    if (sphere.on_pad_link) continue;
     const Vec3 centre = reach.centre(data, sphere);
     if (!reach.in_reach(sphere, centre)) continue;
     const double lower = reach.bound.lower(reach.object_T_world * centre) - sphere.radius_m;
@@ -430,8 +422,8 @@ void add_approach_obstacle_rows(const Model& model, const Params& params, const 
 /// gap to the object is below its margin (or closing in on it faster than an exponential approach
 /// at gamma_c) gets a row d(gap)/dq; the step is changed within the least norm so that each row
 /// gets its gap change: step += J^+ (rhs - J step). The closest spheres win when there are more
-/// than kMaxClearanceRows. Margins: params.link_clearance_m for the palm and links without pads;
-/// -grip_search_depth_m for the rest of a pad's link (it may press as far as the pad aims).
+/// than kMaxClearanceRows. The margin is params.link_clearance_m (the palm and the links without
+/// pads: hand_clearance_spheres).
 void apply_link_clearance(const Model& model, const Params& params, const ObjectModel& object,
                           const Pose& world_T_object, const HandConfiguration& q, PlannerData& data) {
   const auto m_theta = static_cast<int>(q.theta_rad.size());
@@ -447,15 +439,15 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
     const ClearanceSphere& sphere = data.clearance_spheres[i];
     const Vec3 centre = reach.centre(data, sphere);
     if (!reach.in_reach(sphere, centre)) continue;
-    const double margin = sphere.on_pad_link ? -params.grip_search_depth_m : params.link_clearance_m;
+    const double margin = params.link_clearance_m;
     const Vec3 x = reach.object_T_world * centre;
     if (i != seed && bound.useful) {
       const double lower = bound.lower(x) - sphere.radius_m;
-      if (lower >= margin + kClearanceZone_m && (sphere.on_pad_link || lower >= data.clearance_min_gap_m)) continue;
+      if (lower >= margin + kClearanceZone_m && lower >= data.clearance_min_gap_m) continue;
     }
     const SurfacePoint sp = i == seed ? seed_sp : nearest_surface_point(object.shape, x);
     const double gap = sp.signed_distance_m - sphere.radius_m;
-    if (!sphere.on_pad_link) data.clearance_min_gap_m = std::min(data.clearance_min_gap_m, gap);
+    data.clearance_min_gap_m = std::min(data.clearance_min_gap_m, gap);
     if (gap >= margin + kClearanceZone_m) continue;
     add_row_when_closing(model, params, sphere, centre, world_T_object.rotation * sp.normal, gap, margin, palm, data,
                          rows);

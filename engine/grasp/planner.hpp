@@ -26,7 +26,6 @@ struct ClearanceSphere {
   int link = -1;
   Vec3 centre_link_m = Vec3::Zero();
   double radius_m = 0.0;
-  bool on_pad_link = false;    ///< on a link that carries a pad: it may press like the pad
   std::uint32_t columns = 0;   ///< bit c: theta column c moves it
 };
 
@@ -108,12 +107,12 @@ struct PlannerData {
   ClearanceVector clearance_gap;      ///< scratch
   ClearanceSquare clearance_JJt;
   int clearance_rows = 0;             ///< active rows of the last step
-  double clearance_min_gap_m = 0.0;   ///< smallest gap (sphere surface to object) of a non-pad link, last step
+  double clearance_min_gap_m = 0.0;   ///< smallest gap (sphere surface to object) of a link without pads, last step
   Eigen::VectorXd clearance_fix;      ///< scratch: n
 };
 
 /// The clearance spheres of a model's hand (palm and finger links), for PlannerData: without the
-/// spheres at a pad (the contact term's business), unless `keep_pad_spheres`.
+/// spheres of the links that carry pads (the contact term's business), unless `keep_pad_spheres`.
 std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model, bool keep_pad_spheres = false);
 /// The share of approach.clearance_m that the hand keeps off the approach obstacle (the real
 /// object during the approach): the pads arrive at the full clearance when the copy merges.

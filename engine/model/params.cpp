@@ -57,7 +57,7 @@ const std::array kSpecs = {
     ParamSpec{"planner.contact_weight", &Params::contact_weight, "1", 0.0, 1e3,
               "M_l = contact_weight * I in eps_contact"},
     ParamSpec{"planner.link_clearance_m", &Params::link_clearance_m, "m", 0.0, 0.05,
-              "physical sessions: the palm and finger links keep this distance from the object, a task above the contact one; 0 turns it off"},
+              "physical sessions: the palm and the finger links without pads keep this distance from the object, a task above the contact one (a pad's link is the contact term's); 0 turns it off"},
     ParamSpec{"eval.weight_velocity_1", &Params::weight_velocity_1, "1", 0.0, 1e3,
               "a of eps_velocity_1 = s_1(W)^2"},
     ParamSpec{"eval.weight_velocity_2", &Params::weight_velocity_2, "1", 0.0, 1e3,

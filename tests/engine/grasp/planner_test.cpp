@@ -142,50 +142,54 @@ TEST(Planner, AFreeHandGraspsACopyThatTrailsAJump) {
   }
 }
 
+bool carries_pad(const Model& m, int link) {
+  for (const PadModel& pad : m.hand.pads)
+    if (pad.link == link) return true;
+  return false;
+}
+
 // The clearance spheres cover the collision geometry of the palm and the finger links: every point
-// on a link cylinder's axis lies within a sphere radius of a sphere of that link, except at a pad,
-// whose spheres are left to the contact term.
+// on a link cylinder's axis lies within a sphere radius of a sphere of that link. The links that
+// carry pads are the contact term's, whole: the link-clearance task has no sphere on them, the
+// approach obstacle's set (keep_pad_spheres) covers them too.
 TEST(Planner, ClearanceSpheresCoverTheHandLinks) {
   auto m = load_model(test::default_config());
-  const std::vector<ClearanceSphere> spheres = hand_clearance_spheres(*m);
-  ASSERT_FALSE(spheres.empty());
-  std::vector<int> links{m->hand.palm_link};
-  for (int j : m->hand.subtree_joints) links.push_back(m->robot.joints[static_cast<size_t>(j)].child_link);
-  int checked = 0;
-  for (int link : links) {
-    for (const LinkGeometry& g : m->robot.links[static_cast<size_t>(link)].collisions) {
-      const auto* cyl = std::get_if<Cylinder>(&g.shape);
-      if (!cyl) continue;
-      for (int i = 0; i <= 20; ++i) {
-        const Vec3 x = g.link_T_geometry * Vec3(0, 0, cyl->half_length_m * (-1.0 + 0.1 * i));
-        bool at_pad = false;
-        for (const PadModel& pad : m->hand.pads)
-          at_pad = at_pad || (pad.link == link && (x - pad.position_link_m).norm() < cyl->radius_m + pad.radius_m);
-        if (at_pad) continue;
-        double nearest = 1.0;
-        for (const ClearanceSphere& s : spheres)
-          if (s.link == link) nearest = std::min(nearest, (s.centre_link_m - x).norm() - s.radius_m);
-        EXPECT_LE(nearest, 1e-9) << m->robot.links[static_cast<size_t>(link)].name << " point " << i;
-        ++checked;
+  for (const bool keep_pad_spheres : {false, true}) {
+    const std::vector<ClearanceSphere> spheres = hand_clearance_spheres(*m, keep_pad_spheres);
+    ASSERT_FALSE(spheres.empty());
+    std::vector<int> links{m->hand.palm_link};
+    for (int j : m->hand.subtree_joints) links.push_back(m->robot.joints[static_cast<size_t>(j)].child_link);
+    int checked = 0, pad_links = 0;
+    for (int link : links) {
+      const bool covered = keep_pad_spheres || !carries_pad(*m, link);
+      pad_links += carries_pad(*m, link) ? 1 : 0;
+      for (const LinkGeometry& g : m->robot.links[static_cast<size_t>(link)].collisions) {
+        const auto* cyl = std::get_if<Cylinder>(&g.shape);
+        if (!cyl) continue;
+        for (int i = 0; i <= 20; ++i) {
+          const Vec3 x = g.link_T_geometry * Vec3(0, 0, cyl->half_length_m * (-1.0 + 0.1 * i));
+          double nearest = 1.0;
+          for (const ClearanceSphere& s : spheres)
+            if (s.link == link) nearest = std::min(nearest, (s.centre_link_m - x).norm() - s.radius_m);
+          if (covered) {
+            EXPECT_LE(nearest, 1e-9) << m->robot.links[static_cast<size_t>(link)].name << " point " << i;
+          } else {
+            EXPECT_EQ(nearest, 1.0) << m->robot.links[static_cast<size_t>(link)].name << " has a sphere";
+          }
+          ++checked;
+        }
       }
     }
-  }
-  EXPECT_GT(checked, 100);
-  for (const ClearanceSphere& s : spheres) {
-    EXPECT_GT(s.radius_m, 0.0);
-    for (const PadModel& pad : m->hand.pads)
-      if (pad.link == s.link) {
-        EXPECT_TRUE(s.on_pad_link);
-        EXPECT_GE((s.centre_link_m - pad.position_link_m).norm(), s.radius_m + 0.5 * pad.radius_m);
-      }
+    EXPECT_GT(checked, 100);
+    EXPECT_EQ(pad_links, 3) << "the default hand's three distal phalanges";
+    for (const ClearanceSphere& s : spheres) EXPECT_GT(s.radius_m, 0.0);
   }
 }
 
-// Smallest gap between the object and a clearance sphere on a link without a pad.
+// Smallest gap between the object and a clearance sphere (on a link without a pad).
 double min_link_gap_m(const Model& m, const PlannerData& data, const ObjectModel& object, const Pose& world_T_object) {
   double gap = 1.0;
   for (const ClearanceSphere& s : hand_clearance_spheres(m)) {
-    if (s.on_pad_link) continue;
     const Vec3 centre = data.kin.world_T_link[static_cast<size_t>(s.link)] * s.centre_link_m;
     gap = std::min(gap, nearest_surface_point(object.shape, world_T_object.inverse() * centre).signed_distance_m -
                             s.radius_m);

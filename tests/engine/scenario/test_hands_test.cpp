@@ -160,6 +160,23 @@ TEST(TestHands, TheApproachKeepsEveryHandOffTheRealObject) {
   EXPECT_GT(struck.object_moved_m, 5e-3);
 }
 
+// A pad's link is the contact term's, whole. quad3 has pads on its middle and distal phalanges;
+// when the link-clearance task also kept the rest of those links off the object (they could press
+// as far as the pads aim), its rows held the distal pads back and took the rows the other links
+// need: on the rock 6-12 rows from 1.4 s, at the cap of 12 from 2.0 s, the distal pads never
+// pressed more than 0.04 N and seeds 1-3 were never held (docs/grasp-math.md 7e). Without them the
+// pads press 2-6 N and the rock is lifted.
+TEST(TestHands, APadsOwnLinkIsNotKeptOffTheObject) {
+  auto model = load_model(test::data_path("config/quad3.json"));
+  const int rock = model->object_index("rock");
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    auto session = make_session(*model, make_setup(*model, "lift", model->defaults, rock, seed, 6.0, true));
+    for (int tick = 0; tick < 6000; ++tick) step_session(*model, *session);
+    const nlohmann::json summary = run_summary(*model, *session);
+    EXPECT_TRUE(summary["success"].get<bool>()) << "seed " << seed << ": " << summary["grasp"].dump();
+  }
+}
+
 // The grasp of a non-convex object touches its real surface: the default hand's headless fig12 on
 // the bracket ends with every pad's contact on the L itself (its exact signed distance ~0), none
 // on the hull's face across the inner corner, and the pads at their distance targets.
