@@ -40,7 +40,13 @@ std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model, bool kee
   for (int j : model.hand.subtree_joints) links.push_back(robot.joints[j].child_link);
   std::vector<ClearanceSphere> out;
   for (int link : links) {
-    const std::size_t first = out.size();
+    // A pad's link is the contact term's business, the whole link: a finger that touches the
+    // object beside its pad (a rounded fingertip, a phalanx lying along a face) touches where the
+    // pad's sensor feels it, and rows that pushed the rest of the link off held the pad back and
+    // took the rows the other links need (docs/grasp-math.md 7e).
+    const bool carries_pad = std::any_of(model.hand.pads.begin(), model.hand.pads.end(),
+                                         [link](const PadModel& pad) { return pad.link == link; });
+    if (carries_pad && !keep_pad_spheres) continue;
     for (const LinkGeometry& g : robot.links[static_cast<size_t>(link)].collisions) {
       const Pose& T = g.link_T_geometry;
       if (const auto* sphere = std::get_if<Sphere>(&g.shape)) {
@@ -72,13 +78,6 @@ std::vector<ClearanceSphere> hand_clearance_spheres(const Model& model, bool kee
       }
       // Other shapes (meshes, ellipsoids) on hand links are not covered.
     }
-    // A pad's link is the contact term's business, the whole link: a finger that touches the
-    // object beside its pad (a rounded fingertip, a phalanx lying along a face) touches where the
-    // pad's sensor feels it, and rows that pushed the rest of the link off held the pad back and
-    // took the rows the other links need (docs/grasp-math.md 7e).
-    const bool carries_pad = std::any_of(model.hand.pads.begin(), model.hand.pads.end(),
-                                         [link](const PadModel& pad) { return pad.link == link; });
-    if (carries_pad && !keep_pad_spheres) out.resize(first);
   }
   return out;
 }
@@ -429,7 +428,8 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
   const auto m_theta = static_cast<int>(q.theta_rad.size());
   const int n = m_theta + 6;
   const DistanceBound bound(object.shape);
-  const double reach_m = bound.radius_m + kClearanceZone_m + params.link_clearance_m;
+  const double margin = params.link_clearance_m;
+  const double reach_m = bound.radius_m + kClearanceZone_m + margin;
   const ClearanceReach reach{world_T_object, world_T_object.inverse(), bound, reach_m};
   const Vec3& palm = q.world_T_palm.translation_m;
   SurfacePoint seed_sp;
@@ -439,7 +439,6 @@ void apply_link_clearance(const Model& model, const Params& params, const Object
     const ClearanceSphere& sphere = data.clearance_spheres[i];
     const Vec3 centre = reach.centre(data, sphere);
     if (!reach.in_reach(sphere, centre)) continue;
-    const double margin = params.link_clearance_m;
     const Vec3 x = reach.object_T_world * centre;
     if (i != seed && bound.useful) {
       const double lower = bound.lower(x) - sphere.radius_m;
